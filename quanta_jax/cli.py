@@ -1,0 +1,122 @@
+"""Command line: ``quanta run | cases | info | plot | validate``."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _run(args):
+    from quanta_jax.driver.guards import InstabilityError
+    from quanta_jax.driver.run import run
+    from quanta_jax.scenes.cases import resolve_scene
+
+    scene = resolve_scene(args.scene)
+    if args.precision:
+        scene = scene.with_numerics(precision=args.precision)
+    if args.t_end:
+        scene = scene.with_numerics(t_end=args.t_end)
+    out = Path(args.out) if args.out else Path("out") / f"{scene.name}.h5"
+    try:
+        run(scene, out=out, progress=not args.no_progress, keep_frames=False)
+    except InstabilityError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 3
+    print(f"wrote {out} and {out.with_suffix('.xdmf')} (open the .xdmf in ParaView)")
+    return 0
+
+
+def _cases(args):
+    from quanta_jax.scenes.cases import case_names, load_case
+
+    for name in case_names():
+        sc = load_case(name)
+        first = sc.description.strip().splitlines()[0] if sc.description else ""
+        print(f"{name:24s} {first}")
+    return 0
+
+
+def _info(args):
+    from quanta_jax.io.hdf5 import load
+
+    d = load(args.file)
+    sc = d.scene
+    print(f"{d.path}: scene '{sc.name}', status {d.status}")
+    if d.message:
+        print(f"  message: {d.message}")
+    print(f"  particles {d.r.shape[1]}, frames {len(d.t)}, t = {d.t[0]:.4g} .. {d.t[-1]:.4g} s")
+    print(f"  effects: {', '.join(sc.effects)}; kernel {sc.numerics.kernel}, "
+          f"dx {sc.numerics.dx:g} m, {sc.numerics.precision}")
+    for k, v in d.log.items():
+        print(f"  {k}: {v}")
+    return 0
+
+
+def _plot(args):
+    from quanta_jax.io.hdf5 import load
+    from quanta_jax.plotting import plot_frame
+
+    d = load(args.file)
+    out = Path(args.out) if args.out else Path(args.file).with_suffix(f".{args.field}.png")
+    frame = args.frame if args.frame >= 0 else len(d.t) + args.frame
+    plot_frame(d, frame, args.field, out)
+    print(f"wrote {out}")
+    return 0
+
+
+def _validate(args):
+    from quanta_jax.validation import VALIDATIONS
+
+    if args.name not in VALIDATIONS:
+        print(f"error: no validation {args.name!r}; known: {', '.join(VALIDATIONS)}",
+              file=sys.stderr)
+        return 2
+    ok = VALIDATIONS[args.name](tier=args.tier, precision=args.precision)
+    return 0 if ok else 1
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="quanta", description="quanta_jax: BPM-SPH simulator")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("run", help="run a scene (TOML path or bundled case name)")
+    r.add_argument("scene", help="path to a scene .toml, or a bundled case (see 'quanta cases')")
+    r.add_argument("--out", help="output HDF5 file (default out/<scene>.h5)")
+    r.add_argument("--precision", choices=["float32", "float64"], help="override precision")
+    r.add_argument("--t-end", type=float, help="override the end time [s]")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.set_defaults(fn=_run)
+
+    c = sub.add_parser("cases", help="list bundled cases")
+    c.set_defaults(fn=_cases)
+
+    i = sub.add_parser("info", help="summarise a run file")
+    i.add_argument("file")
+    i.set_defaults(fn=_info)
+
+    pl = sub.add_parser("plot", help="PNG of particles coloured by a field")
+    pl.add_argument("file")
+    pl.add_argument("--field", default="speed",
+                    choices=["speed", "vx", "vy", "pressure", "density", "kind"])
+    pl.add_argument("--frame", type=int, default=-1, help="frame index (negative from the end)")
+    pl.add_argument("--out", help="PNG path (default next to the run file)")
+    pl.set_defaults(fn=_plot)
+
+    v = sub.add_parser("validate", help="run a validation against analytical/published values")
+    v.add_argument("name", help="poiseuille, poiseuille_quanta, hydrostatic")
+    v.add_argument("--tier", choices=["coarse", "full", "study"], default="full",
+                   help="coarse: fast check; full: the stated resolution; study: cost table")
+    v.add_argument("--precision", choices=["float32", "float64"], default="float32")
+    v.set_defaults(fn=_validate)
+
+    args = p.parse_args(argv)
+    try:
+        return args.fn(args)
+    except (ValueError, KeyError, FileNotFoundError) as err:
+        msg = err.args[0] if isinstance(err, KeyError) and err.args else err
+        print(f"error: {msg}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

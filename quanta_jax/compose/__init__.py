@@ -1,0 +1,1 @@
+"""Composition layer: the effect registry and the step builder."""

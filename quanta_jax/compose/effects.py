@@ -1,0 +1,143 @@
+"""The effect registry: what each effect name in a scene means.
+
+An effect contributes in up to three stages of one rate evaluation (one pair geometry):
+
+* ``fields``: derived per-particle fields, in registry order (the equation of state sets
+  ``p``; a wall model then overwrites wall entries of ``p``, ``rho`` and ``v_visc``);
+* ``acceleration``: an addition to dv/dt;
+* ``density_rate``: an addition to d rho/dt, evaluated with the velocity predicted half a
+  step ahead (see ``quanta_jax.compose.integrators``).
+
+The step builder (``quanta_jax.compose.step``) calls exactly the effects a scene lists, each
+inside ``jax.named_scope(effect name)``, so an effect a scene does not list is never traced.
+Physics modules never look at the scene; only this file binds them to scene data.
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import Callable, Optional
+
+import jax.numpy as jnp
+
+from quanta_jax.physics.sph import artificial_viscosity, continuity, pressure, viscosity, walls
+from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE
+
+
+@dataclasses.dataclass
+class Context:
+    """What an effect sees during one rate evaluation (a trace-time object, not a pytree)."""
+
+    state: object
+    params: object
+    pairs: object
+    w: jnp.ndarray  # kernel value per pair
+    dw: jnp.ndarray  # dW/dr per pair
+    h: float
+    is_fluid: jnp.ndarray
+    g: jnp.ndarray  # body acceleration now (zeros without the body_force effect)
+    eos: tuple  # EOS name per material
+    fields: dict
+
+
+@dataclasses.dataclass(frozen=True)
+class Effect:
+    name: str
+    summary: str
+    fields: Optional[Callable] = None
+    acceleration: Optional[Callable] = None
+    density_rate: Optional[Callable] = None
+    requires: tuple = ()
+    wall_model: bool = False
+
+
+def material_values(ctx: Context, leaf):
+    """Per-particle value of a per-material parameter array."""
+    return leaf[ctx.state.material]
+
+
+def equation_of_state(ctx: Context, rho):
+    """Pressure from density with each material's own EOS (static choice per material)."""
+    P, mat = ctx.params, ctx.state.material
+    args = (P.rest_density[mat], P.sound_speed[mat], P.tait_gamma[mat],
+            P.background_pressure[mat])
+    names = sorted(set(ctx.eos))
+    if len(names) == 1:
+        return EQUATIONS_OF_STATE[names[0]][0](rho, *args)
+    eos_id = jnp.array([names.index(e) for e in ctx.eos])[mat]
+    p = jnp.zeros_like(rho)
+    for k, name in enumerate(names):
+        p = jnp.where(eos_id == k, EQUATIONS_OF_STATE[name][0](rho, *args), p)
+    return p
+
+
+def inverse_equation_of_state(ctx: Context, p):
+    P, mat = ctx.params, ctx.state.material
+    args = (P.rest_density[mat], P.sound_speed[mat], P.tait_gamma[mat],
+            P.background_pressure[mat])
+    names = sorted(set(ctx.eos))
+    rho = jnp.zeros_like(p)
+    for k, name in enumerate(names):
+        sel = jnp.array([e == name for e in ctx.eos])[mat]
+        rho = jnp.where(sel, EQUATIONS_OF_STATE[name][1](p, *args), rho)
+    return rho
+
+
+def _pressure_fields(ctx):
+    return {"p": equation_of_state(ctx, ctx.state.rho)}
+
+
+def _pressure_acceleration(ctx):
+    f = ctx.fields
+    return pressure.pressure_acceleration(ctx.pairs, ctx.dw, f["p"], f["rho"], ctx.state.mass)
+
+
+def _continuity_density_rate(ctx, v):
+    return continuity.continuity_density_rate(ctx.pairs, ctx.dw, v, ctx.state.mass)
+
+
+def _viscous_acceleration(ctx):
+    f, s = ctx.fields, ctx.state
+    nu = material_values(ctx, ctx.params.kinematic_viscosity)
+    return viscosity.laminar_viscous_acceleration(ctx.pairs, ctx.dw, ctx.h, f["v_visc"],
+                                                  f["rho"], s.mass, nu)
+
+
+def _artificial_viscous_acceleration(ctx):
+    f, s, P = ctx.fields, ctx.state, ctx.params
+    c = material_values(ctx, P.sound_speed)
+    return artificial_viscosity.artificial_viscous_acceleration(
+        ctx.pairs, ctx.dw, ctx.h, s.v, f["rho"], s.mass, c, P.av_alpha, P.av_beta)
+
+
+def _body_force_acceleration(ctx):
+    return jnp.broadcast_to(ctx.g, ctx.state.v.shape)
+
+
+def _adami_fields(ctx):
+    f, s = ctx.fields, ctx.state
+    p_wall, v_noslip, _ = walls.adami_wall_fields(ctx.pairs, ctx.w, ctx.is_fluid, f["p"],
+                                                  s.rho, s.v, ctx.g)
+    fluid = ctx.is_fluid
+    return {
+        "p": jnp.where(fluid, f["p"], p_wall),
+        "rho": jnp.where(fluid, f["rho"], inverse_equation_of_state(ctx, p_wall)),
+        "v_visc": jnp.where(fluid[:, None], f["v_visc"], v_noslip),
+    }
+
+
+# Registry order is the order of the fields stage.
+EFFECTS: dict[str, Effect] = {e.name: e for e in (
+    Effect("continuity", "continuity density rate (Libersky & Petschek 1991)",
+           density_rate=_continuity_density_rate),
+    Effect("pressure", "equation of state and symmetric pressure gradient (Monaghan 1992)",
+           fields=_pressure_fields, acceleration=_pressure_acceleration),
+    Effect("viscosity", "laminar viscosity (Morris, Fox & Zhu 1997)",
+           acceleration=_viscous_acceleration),
+    Effect("artificial_viscosity", "artificial viscosity, alpha/beta in the parameters "
+           "(Monaghan & Gingold 1983)", acceleration=_artificial_viscous_acceleration),
+    Effect("body_force", "uniform body acceleration, optionally ramped (gravity, driving force)",
+           acceleration=_body_force_acceleration),
+    Effect("adami_walls", "generalized wall: extrapolated pressure, no-slip velocity "
+           "(Adami, Hu & Adams 2012)", fields=_adami_fields, requires=("pressure",),
+           wall_model=True),
+)}

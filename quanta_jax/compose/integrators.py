@@ -1,0 +1,48 @@
+"""Kick-drift-kick (velocity Verlet) for WCSPH with the density on the drift.
+
+Treating (r, rho) as coordinates and v as momentum, the acoustic pair p(rho) <-> v is
+advanced as a leapfrog (Stormer-Verlet; Monaghan 2005, Rep. Prog. Phys. 68:1703, sec. 10;
+cf. Adami, Hu & Adams 2013, J. Comput. Phys. 241:292, eq. 13-15):
+
+    v^{n+1/2} = v^n + dt/2 a^n
+    r^{n+1}   = r^n + dt v^{n+1/2}
+    rho^{n+1} = rho^n + dt D^n,              D^n = D(r^n, v^{n+1/2})
+    a^{n+1}   = a(r^{n+1}, rho^{n+1}, v^{n+1/2})
+    v^{n+1}   = v^{n+1/2} + dt/2 a^{n+1}
+    D^{n+1}   = D(r^{n+1}, v^{n+1} + dt/2 a^{n+1})
+
+so the density moves with the time-centred velocity, and a and D share one pair geometry
+(one neighbour pass per step).  Using the previous step's velocity in D instead lags the
+acoustic feedback and makes a resting tank blow up (measured: hydrostatic tank, t ~ 0.8).
+Rates of particles that do not move freely (walls) are zero.
+"""
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+
+def kick_drift_kick(rates_fn, domain, neighbour_update, dt: float):
+    """Returns ``init(state, nbrs, params)`` and ``step(state, nbrs, params)``.
+
+    ``rates_fn(state, nbrs, params, lookahead) -> (dv, drho)``.
+    """
+
+    def init(state, nbrs, params):
+        dtc = jnp.asarray(dt, state.r.dtype)
+        dv, drho = rates_fn(state, nbrs, params, 0.5 * dtc)
+        return state.replace(dv=dv, drho=drho)
+
+    def step(state, nbrs, params):
+        dtc = jnp.asarray(dt, state.r.dtype)
+        v_half = state.v + 0.5 * dtc * state.dv
+        r = domain.wrap(state.r + dtc * v_half)
+        nbrs = neighbour_update(r, nbrs)
+        step_no = state.step + 1
+        # time from the step count: accumulating t += dt drifts in float32
+        state = state.replace(r=r, v=v_half, rho=state.rho + dtc * state.drho,
+                              t=step_no.astype(dtc.dtype) * dtc, step=step_no)
+        # v_half + dt a^{n+1} = v^{n+1} + dt/2 a^{n+1}
+        dv, drho = rates_fn(state, nbrs, params, dtc)
+        return state.replace(v=v_half + 0.5 * dtc * dv, dv=dv, drho=drho), nbrs
+
+    return init, step

@@ -1,0 +1,98 @@
+"""The step builder: scene effects -> one pure rate function -> an integrator step.
+
+This is the only place that knows which effects a scene has.  Each effect runs inside
+``jax.named_scope(name)``, so the traced program names what it contains and an effect that
+is not listed leaves no trace (tested by inspecting the jaxpr).
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+
+from quanta_jax.compose.effects import EFFECTS, Context
+from quanta_jax.compose.integrators import kick_drift_kick
+from quanta_jax.core.neighbours import NeighbourFns, pair_geometry
+from quanta_jax.core.space import Domain
+from quanta_jax.core.state import Kind
+from quanta_jax.physics.body_force import ramped_body_force
+from quanta_jax.physics.sph.kernels import Kernel
+
+
+@dataclasses.dataclass(frozen=True)
+class StepModel:
+    """Static description of a step: everything fixed at trace time."""
+
+    domain: Domain
+    kernel: Kernel
+    h: float
+    dt: float
+    effects: tuple
+    eos: tuple  # EOS name per material
+    neighbours: NeighbourFns
+
+    @property
+    def chosen(self):
+        return [EFFECTS[name] for name in EFFECTS if name in self.effects]
+
+
+def evaluate_fields(model: StepModel, state, nbrs, params) -> Context:
+    """Pair geometry, kernel values and the fields stage of every chosen effect."""
+    pairs = pair_geometry(model.domain, nbrs, state.r)
+    with jax.named_scope("kernel"):
+        w = jnp.where(pairs.mask, model.kernel.w(pairs.dist, model.h), 0.0)
+        dw = jnp.where(pairs.mask, model.kernel.dw(pairs.dist, model.h), 0.0)
+    if "body_force" in model.effects:
+        with jax.named_scope("body_force"):
+            g = ramped_body_force(params.body_force, state.t, params.body_force_ramp)
+    else:
+        g = jnp.zeros(2, state.r.dtype)
+    ctx = Context(state=state, params=params, pairs=pairs, w=w, dw=dw, h=model.h,
+                  is_fluid=state.kind == Kind.FLUID, g=g.astype(state.r.dtype),
+                  eos=model.eos, fields={"p": jnp.zeros_like(state.rho), "rho": state.rho,
+                                         "v_visc": state.v})
+    for e in model.chosen:
+        if e.fields is not None:
+            with jax.named_scope(e.name):
+                ctx.fields.update(e.fields(ctx))
+    return ctx
+
+
+def build_rates(model: StepModel):
+    """``rates(state, nbrs, params, lookahead) -> (dv, drho)`` of exactly ``model.effects``.
+
+    Accelerations use the state as given; density rates use the velocity predicted
+    ``lookahead`` seconds ahead with the new acceleration (v + lookahead * dv), so that the
+    density is advanced with a time-centred velocity (see the integrator).
+    """
+
+    def rates(state, nbrs, params, lookahead):
+        ctx = evaluate_fields(model, state, nbrs, params)
+        fluid = ctx.is_fluid
+        dv = jnp.zeros_like(state.v)
+        for e in model.chosen:
+            if e.acceleration is not None:
+                with jax.named_scope(e.name):
+                    dv = dv + e.acceleration(ctx)
+        # only fluid particles move freely; walls keep their prescribed velocity
+        dv = dv * fluid[:, None]
+        v_ahead = state.v + lookahead * dv
+        drho = jnp.zeros_like(state.rho)
+        for e in model.chosen:
+            if e.density_rate is not None:
+                with jax.named_scope(e.name):
+                    drho = drho + e.density_rate(ctx, v_ahead)
+        return dv, drho * fluid
+
+    return rates
+
+
+def build_step(model: StepModel):
+    """``(init, step)`` for the scene's effects on the kick-drift-kick integrator."""
+    return kick_drift_kick(build_rates(model), model.domain, model.neighbours.update, model.dt)
+
+
+def pressure_field(model: StepModel, state, nbrs, params):
+    """Pressure of every particle as the step sees it (walls: extrapolated), for output."""
+    return evaluate_fields(model, state, nbrs, params).fields["p"]

@@ -1,0 +1,1 @@
+"""Ground layer: state and parameter pytrees, periodic geometry, neighbour lists, precision."""

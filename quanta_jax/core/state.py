@@ -1,0 +1,46 @@
+"""Particle state pytree and particle kinds.
+
+One flat set of particles; ``kind`` says what each one is.  Rates (``dv``, ``drho``) are
+stored because the kick-drift-kick integrator reuses the rates of the previous evaluation
+for its first half kick (one pair pass per step).
+"""
+from __future__ import annotations
+
+import enum
+
+import jax.numpy as jnp
+
+from quanta_jax.core.pytree import pytree_dataclass
+
+
+class Kind(enum.IntEnum):
+    """What a particle is.  Walls are SPH boundary particles with prescribed motion."""
+
+    FLUID = 0
+    WALL = 1
+
+
+@pytree_dataclass
+class ParticleState:
+    """State of all particles at one instant.
+
+    Shapes: N particles, 2D.  ``r`` positions [m], ``v`` velocities [m/s], ``rho`` density
+    [kg/m^3], ``mass`` [kg per metre of depth], ``kind`` (see :class:`Kind`), ``material``
+    index into the per-material parameter arrays, ``dv``/``drho`` the last evaluated rates,
+    ``t`` time [s], ``step`` step counter.
+    """
+
+    r: jnp.ndarray
+    v: jnp.ndarray
+    rho: jnp.ndarray
+    mass: jnp.ndarray
+    kind: jnp.ndarray
+    material: jnp.ndarray
+    dv: jnp.ndarray
+    drho: jnp.ndarray
+    t: jnp.ndarray
+    step: jnp.ndarray
+
+    @property
+    def n(self) -> int:
+        return self.r.shape[0]

@@ -1,0 +1,1 @@
+"""Driver layer: scene -> prepared simulation -> chunked lax.scan run with guards and output."""

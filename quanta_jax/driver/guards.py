@@ -1,0 +1,76 @@
+"""Instability guards: a cheap health check per chunk and, when it fails, a step-by-step
+replay of the chunk that names the step, the worst particles and the likely cause."""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from quanta_jax.core.state import Kind
+
+
+class InstabilityError(RuntimeError):
+    """The run went unstable; the message names step, particles and the likely cause."""
+
+    def __init__(self, message, step=None, particles=()):
+        super().__init__(message)
+        self.step = step
+        self.particles = list(particles)
+
+
+def health(state, rest_density, domain):
+    """Per-particle badness: non-finite values, density variation, escape from the domain."""
+    fluid = state.kind == Kind.FLUID
+    finite = (jnp.all(jnp.isfinite(state.r), -1) & jnp.all(jnp.isfinite(state.v), -1)
+              & jnp.isfinite(state.rho))
+    variation = jnp.where(fluid, jnp.abs(state.rho / rest_density[state.material] - 1.0), 0.0)
+    escaped = domain.outside(state.r) & fluid
+    return finite, variation, escaped
+
+
+def is_healthy(state, params, domain, max_variation):
+    finite, variation, escaped = health(state, params.rest_density, domain)
+    return jnp.all(finite) & (jnp.max(variation) <= max_variation) & ~jnp.any(escaped)
+
+
+def diagnose(sim, state, nbrs, max_variation, max_steps):
+    """Replay from the last good ``state`` one step at a time; describe the first bad step."""
+    step = jax.jit(sim.step)
+    p = sim.params
+    check = jax.jit(lambda s: health(s, p.rest_density, sim.model.domain))
+    prev = state
+    for _ in range(max_steps):
+        state, nbrs = step(state, nbrs, p)
+        finite, variation, escaped = (np.asarray(x) for x in check(state))
+        bad = ~finite | (variation > max_variation) | escaped
+        if bad.any():
+            return _describe(sim, prev, state, finite, variation, escaped, bad)
+    return None
+
+
+def _describe(sim, prev, state, finite, variation, escaped, bad):
+    step = int(state.step)
+    score = np.where(~finite, np.inf, variation) + escaped * 1e3
+    worst = np.argsort(-score)[: min(5, int(bad.sum()))]
+    speed = np.linalg.norm(np.asarray(prev.v), axis=-1)
+    vmax, cmax = float(speed.max()), float(np.max(np.asarray(sim.params.sound_speed)))
+    what = []
+    if (~finite).any():
+        what.append(f"{int((~finite).sum())} particles with NaN/Inf")
+    if (variation > sim.scene.numerics.max_density_variation).any():
+        what.append(f"density off rest by up to {100 * np.nanmax(variation):.0f} %")
+    if escaped.any():
+        what.append(f"{int(escaped.sum())} particles left the domain")
+    if vmax > 0.3 * cmax:
+        cause = (f"flow speed {vmax:.3g} m/s reached Mach {vmax / cmax:.2f} of the sound speed "
+                 f"{cmax:.3g} m/s: raise materials[].sound_speed to >= 10x the flow speed")
+    elif escaped.any():
+        cause = ("particles escaped through a boundary: check wall layers, wall model and that "
+                 "the time step resolves the impact speed")
+    else:
+        cause = (f"time step {sim.dt:.3g} s too large for the stiffness of the equation of state "
+                 "or the forces: lower numerics.cfl or numerics.dt")
+    rows = ", ".join(f"#{i} at ({prev.r[i, 0]:.4g}, {prev.r[i, 1]:.4g})" for i in worst)
+    msg = (f"run went unstable at step {step} (t = {float(state.t):.6g} s): {'; '.join(what)}. "
+           f"Worst particles: {rows}. Likely cause: {cause}.")
+    return msg, step, worst.tolist(), prev

@@ -1,0 +1,155 @@
+"""The run loop.
+
+Inside: ``lax.scan`` over ``chunk_steps`` steps, jitted, with the neighbour list updated
+(skin check) each step.  Outside, per chunk: neighbour-overflow check (reallocate from the
+end-of-chunk positions and redo the chunk), health check (NaN/Inf, runaway density, escaped
+particles), output frames, progress bar.  Nothing in the hot loop touches the host.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+from typing import Optional
+
+import jax
+import numpy as np
+
+from quanta_jax.compose.step import pressure_field
+from quanta_jax.driver.guards import InstabilityError, diagnose, is_healthy
+from quanta_jax.driver.progress import Progress
+from quanta_jax.driver.simulation import Simulation, prepare
+from quanta_jax.io.hdf5 import RunWriter
+from quanta_jax.scenes.model import Scene
+
+MAX_REALLOCATIONS = 8
+
+
+@dataclasses.dataclass
+class RunResult:
+    simulation: Simulation
+    state: object
+    nbrs: object
+    frames: list  # dicts of numpy arrays (t, r, v, rho, p), also written to ``path``
+    path: Optional[Path]
+    log: dict
+
+
+def make_chunk(sim: Simulation):
+    """jit(scan) of ``chunk_steps`` steps; retraced only when the buffer size changes."""
+    step = sim.step
+
+    def chunk(state, nbrs, params):
+        def body(carry, _):
+            s, n = carry
+            return step(s, n, params), None
+
+        (state, nbrs), _ = jax.lax.scan(body, (state, nbrs), None, length=sim.chunk_steps)
+        return state, nbrs
+
+    return jax.jit(chunk)
+
+
+def reallocate(sim: Simulation, start_state, end_state):
+    """A bigger neighbour buffer, sized from the end-of-chunk positions so a compressing
+    flow gets room for where it is going, and grown until the chunk's start fits too."""
+    fns = sim.model.neighbours
+    finite = bool(np.isfinite(np.asarray(end_state.r)).all())
+    r_size = end_state.r if finite else start_state.r
+    for extra in range(0, 4 * MAX_REALLOCATIONS, 4):
+        nbrs = fns.allocate(r_size, extra_capacity=extra)
+        if not bool(fns.update(start_state.r, nbrs).did_buffer_overflow):
+            return nbrs
+    raise RuntimeError("neighbour list could not be reallocated to fit the particles")
+
+
+def _frame(pressure, sim, state, nbrs):
+    p = pressure(state, nbrs, sim.params)
+    return {"t": float(state.t), "step": int(state.step), "r": np.asarray(state.r),
+            "v": np.asarray(state.v), "rho": np.asarray(state.rho), "p": np.asarray(p)}
+
+
+def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
+        log=print) -> RunResult:
+    """Run ``scene`` (a :class:`Scene`, TOML path or bundled case name) to its end time.
+
+    Frames go to the HDF5 file ``out`` (if given) as soon as each is computed, and are kept
+    in memory when ``keep_frames``.  Raises :class:`InstabilityError` (after writing the last
+    good state to ``out``) when the run goes unstable.
+    """
+    from quanta_jax.scenes.cases import resolve_scene
+
+    scene = resolve_scene(scene) if not isinstance(scene, Scene) else scene
+    t0 = time.perf_counter()
+    sim = prepare(scene)
+    num = scene.numerics
+    limits = ", ".join(f"{k} {v:.3g} s" for k, v in sim.limits.items())
+    if log:
+        log(f"{scene.name}: {sim.state.n} particles, dt = {sim.dt:.4g} s (limits: {limits}), "
+            f"{sim.n_steps} steps in {sim.n_chunks} chunks of {sim.chunk_steps}, {num.precision}")
+    writer = RunWriter(out, scene, sim.params, sim.state) if out is not None else None
+    frames = []
+    state, nbrs, params = sim.state, sim.nbrs, sim.params
+    chunk = make_chunk(sim)
+    healthy = jax.jit(lambda s: is_healthy(s, params, sim.model.domain,
+                                           num.max_density_variation))
+    pressure = jax.jit(lambda s, n, prm: pressure_field(sim.model, s, n, prm))
+    first = _frame(pressure, sim, state, nbrs)
+    if keep_frames:
+        frames.append(first)
+    if writer:
+        writer.write_frame(state, first["p"])
+    reallocations, compile_time = 0, 0.0
+    bar = Progress(sim.n_steps, sim.dt, enabled=progress)
+    status, message = "finished", ""
+    try:
+        for c in range(1, sim.n_chunks + 1):
+            tc = time.perf_counter()
+            new_state, new_nbrs = chunk(state, nbrs, params)
+            while bool(new_nbrs.did_buffer_overflow):
+                reallocations += 1
+                if reallocations > MAX_REALLOCATIONS * sim.n_chunks:
+                    raise RuntimeError("neighbour buffer keeps overflowing")
+                nbrs = reallocate(sim, state, new_state)
+                if log:
+                    log(f"  neighbour buffer overflowed in chunk {c}: reallocated to "
+                        f"{nbrs.idx.shape[1]} pairs, chunk redone")
+                new_state, new_nbrs = chunk(state, nbrs, params)
+            if c == 1:
+                compile_time = time.perf_counter() - tc
+            if not bool(healthy(new_state)):
+                found = diagnose(sim, state, nbrs, num.max_density_variation, sim.chunk_steps)
+                msg, step, worst, good = found if found else (
+                    f"run went unstable in chunk {c} (steps {int(state.step)}-"
+                    f"{int(new_state.step)})", None, [], state)
+                if writer:
+                    writer.write_last_good(good)
+                    msg += f" Last good state (step {int(good.step)}) saved in {out}:/last_good."
+                status, message = "unstable", msg
+                raise InstabilityError(msg, step, worst)
+            state, nbrs = new_state, new_nbrs
+            bar.update(sim.chunk_steps, float(state.t))
+            if c in sim.frame_chunks:
+                fr = _frame(pressure, sim, state, nbrs)
+                if keep_frames:
+                    frames.append(fr)
+                if writer:
+                    writer.write_frame(state, fr["p"])
+    except KeyboardInterrupt:
+        status, message = "interrupted", f"interrupted at t = {float(state.t):.6g} s"
+        raise
+    finally:
+        bar.close()
+        wall = time.perf_counter() - t0
+        run_log = {"dt": sim.dt, "steps": int(state.step), "n_particles": sim.state.n,
+                   "wall_time_s": wall, "compile_time_s": compile_time,
+                   "reallocations": reallocations, "pair_capacity": int(nbrs.idx.shape[1]),
+                   "limits": sim.limits, "precision": num.precision,
+                   "backend": jax.default_backend()}
+        if writer:
+            writer.finish(status, run_log, message)
+    if log:
+        log(f"done: {int(state.step)} steps, wall {wall:.2f} s (first chunk incl. compile "
+            f"{compile_time:.2f} s), {reallocations} neighbour reallocations"
+            + (f", output {out}" if out else ""))
+    return RunResult(sim, state, nbrs, frames, Path(out) if out else None, run_log)

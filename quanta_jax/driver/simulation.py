@@ -1,0 +1,146 @@
+"""Prepare a scene for running: initial state, parameters, neighbour list, step, schedule."""
+from __future__ import annotations
+
+import dataclasses
+import math
+from fractions import Fraction
+
+import jax.numpy as jnp
+import numpy as np
+
+from quanta_jax.compose.step import StepModel, build_step
+from quanta_jax.core.neighbours import neighbour_list
+from quanta_jax.core.params import Params
+from quanta_jax.core.precision import real_dtype
+from quanta_jax.core.space import Domain
+from quanta_jax.core.state import Kind, ParticleState
+from quanta_jax.physics.sph.kernels import get_kernel
+from quanta_jax.scenes.derived import (cutoff, group_positions, scene_time_step_limits,
+                                       smoothing_length)
+from quanta_jax.scenes.model import Scene
+from quanta_jax.scenes.validate import validate
+
+_KINDS = {"fluid": Kind.FLUID, "wall": Kind.WALL}
+
+
+@dataclasses.dataclass
+class Simulation:
+    """Everything a run needs.  ``state`` already carries the initial rates."""
+
+    scene: Scene
+    model: StepModel
+    state: ParticleState
+    params: Params
+    nbrs: object
+    init: object
+    step: object
+    dt: float
+    chunk_steps: int
+    n_chunks: int
+    frame_chunks: dict  # chunk index (1-based, after which a frame is written) -> time
+    limits: dict
+    group_slices: dict
+
+    @property
+    def n_steps(self) -> int:
+        return self.chunk_steps * self.n_chunks
+
+
+def scene_params(scene: Scene, dtype) -> Params:
+    """The parameter pytree of a scene (per-material arrays, body force)."""
+    m = scene.materials
+    arr = lambda xs: jnp.asarray(np.array(xs, dtype=np.float64), dtype)  # noqa: E731
+    return Params(
+        rest_density=arr([x.density for x in m]),
+        sound_speed=arr([x.sound_speed for x in m]),
+        kinematic_viscosity=arr([x.viscosity for x in m]),
+        tait_gamma=arr([x.tait_gamma for x in m]),
+        background_pressure=arr([x.background_pressure for x in m]),
+        body_force=arr(scene.body_force),
+        body_force_ramp=jnp.asarray(scene.body_force_ramp, dtype),
+        av_alpha=jnp.asarray(scene.artificial_viscosity[0], dtype),
+        av_beta=jnp.asarray(scene.artificial_viscosity[1], dtype),
+    )
+
+
+def initial_state(scene: Scene, dtype) -> tuple[ParticleState, dict]:
+    """Particles of every group, in group order, and each group's index slice."""
+    r, v, kind, mat, rho = [], [], [], [], []
+    slices, start = {}, 0
+    for g in scene.groups:
+        pts = group_positions(scene, g)
+        n = len(pts)
+        m = scene.material_index(g.material)
+        r.append(pts)
+        v.append(np.tile(np.array(g.velocity, dtype=np.float64), (n, 1)))
+        kind.append(np.full(n, int(_KINDS[g.kind]), np.int32))
+        mat.append(np.full(n, m, np.int32))
+        rho.append(np.full(n, scene.materials[m].density))
+        slices[g.name] = slice(start, start + n)
+        start += n
+    rho = np.concatenate(rho)
+    n = len(rho)
+    state = ParticleState(
+        r=jnp.asarray(np.concatenate(r), dtype), v=jnp.asarray(np.concatenate(v), dtype),
+        rho=jnp.asarray(rho, dtype), mass=jnp.asarray(rho * scene.numerics.dx**2, dtype),
+        kind=jnp.asarray(np.concatenate(kind)), material=jnp.asarray(np.concatenate(mat)),
+        dv=jnp.zeros((n, 2), dtype), drho=jnp.zeros(n, dtype),
+        t=jnp.asarray(0.0, dtype), step=jnp.asarray(0, jnp.int32))
+    return state, slices
+
+
+def output_times(scene: Scene) -> list:
+    num = scene.numerics
+    if num.output_times is not None:
+        ts = list(num.output_times)
+    else:
+        k = int(math.floor(num.t_end / num.output_every * (1 + 1e-9)))
+        ts = [num.output_every * (i + 1) for i in range(k)]
+    if abs(ts[-1] - num.t_end) > 1e-9 * num.t_end:
+        ts.append(num.t_end)
+    return ts
+
+
+def schedule(times: list, dt_max: float, max_chunk: int):
+    """Choose dt <= dt_max and a chunk length so that every output time ends a chunk.
+
+    The chunk quantum is the greatest common divisor of the output times (to 1e-5 of the
+    last time), so all chunks have one length and the scan compiles once.
+    Returns ``(dt, chunk_steps, n_chunks, {chunk index: time})``.
+    """
+    t_ref = times[-1]
+    fr = [Fraction(t / t_ref).limit_denominator(100000) for t in times]
+    den = math.lcm(*[f.denominator for f in fr])
+    q = Fraction(math.gcd(*[int(f * den) for f in fr]), den) * t_ref
+    q = float(q)
+    steps_q = max(1, math.ceil(q / dt_max * (1 - 1e-12)))
+    n_sub = max(1, math.ceil(steps_q / max_chunk))
+    chunk = math.ceil(steps_q / n_sub)
+    dt = q / (chunk * n_sub)
+    frames = {int(round(t / q)) * n_sub: t for t in times}
+    return dt, chunk, max(frames), frames
+
+
+def prepare(scene: Scene) -> Simulation:
+    """Validate ``scene`` and build its initial state, parameters, step and schedule."""
+    validate(scene)
+    num = scene.numerics
+    dtype = real_dtype(num.precision)
+    state, slices = initial_state(scene, dtype)
+    params = scene_params(scene, dtype)
+    domain = Domain(tuple(map(float, scene.domain.lo)), tuple(map(float, scene.domain.hi)),
+                    tuple(scene.domain.periodic))
+    h = smoothing_length(scene)
+    nfns = neighbour_list(domain, cutoff(scene), num.skin * h, num.capacity_multiplier)
+    limits = scene_time_step_limits(scene)
+    dt_max = num.dt if num.dt is not None else min(limits.values())
+    dt, chunk, n_chunks, frames = schedule(output_times(scene), dt_max, num.max_chunk_steps)
+    model = StepModel(domain=domain, kernel=get_kernel(num.kernel), h=h, dt=dt,
+                      effects=tuple(scene.effects), eos=tuple(m.eos for m in scene.materials),
+                      neighbours=nfns)
+    init, step = build_step(model)
+    nbrs = nfns.allocate(state.r)
+    state = init(state, nbrs, params)
+    return Simulation(scene=scene, model=model, state=state, params=params, nbrs=nbrs,
+                      init=init, step=step, dt=dt, chunk_steps=chunk, n_chunks=n_chunks,
+                      frame_chunks=frames, limits=limits, group_slices=slices)

@@ -1,0 +1,1 @@
+"""Weakly compressible SPH: kernels, density, equations of state, forces, walls."""

@@ -1,0 +1,24 @@
+"""Artificial viscosity (Monaghan & Gingold 1983, J. Comput. Phys. 52:374; Monaghan 1992):
+
+    dv_i/dt = - sum_j m_j Pi_ij grad_i W_ij,
+    Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij  if v_ij . r_ij < 0, else 0,
+    mu_ij = h v_ij . r_ij / (r_ij^2 + 0.01 h^2),
+
+with c_ij, rho_ij pair means.  Damps particle-scale noise; alpha ~ 0.01-0.1 for liquids.
+"""
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+from quanta_jax.core.neighbours import Pairs, scatter_pairs
+
+
+def artificial_viscous_acceleration(pairs: Pairs, dw, h, v, rho, mass, c, alpha, beta):
+    vij = v[pairs.i] - v[pairs.j]
+    vr = (vij * pairs.dr).sum(-1)
+    mu = h * vr / (pairs.dist**2 + 0.01 * h * h)
+    c_ij = 0.5 * (c[pairs.i] + c[pairs.j])
+    rho_ij = 0.5 * (rho[pairs.i] + rho[pairs.j])
+    pi = jnp.where(vr < 0, (-alpha * c_ij * mu + beta * mu * mu) / rho_ij, 0.0)
+    f = (pi * dw / pairs.dist)[:, None] * pairs.dr
+    return scatter_pairs(pairs, -mass[pairs.j][:, None] * f, mass[pairs.i][:, None] * f)

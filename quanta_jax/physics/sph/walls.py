@@ -1,0 +1,40 @@
+"""Generalized wall boundary condition (Adami, Hu & Adams 2012, J. Comput. Phys. 231:7057).
+
+Wall (dummy) particles carry a pressure extrapolated from the fluid around them (eq. 27),
+
+    p_w = [ sum_f p_f W_wf + (g - a_w) . sum_f rho_f r_wf W_wf ] / sum_f W_wf,
+
+a density from the inverted equation of state, and, for the viscous term only, the
+no-slip mirror velocity (eq. 22-23)
+
+    v~_w = 2 v_w - sum_f v_f W_wf / sum_f W_wf.
+
+Here ``a_w`` is taken as zero: walls move at constant prescribed velocity.
+"""
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+from quanta_jax.core.neighbours import Pairs, scatter_pairs
+
+
+def adami_wall_fields(pairs: Pairs, w, is_fluid, p, rho, v, g):
+    """Extrapolated wall pressure and no-slip velocity for every particle.
+
+    Returns ``(p_wall, v_noslip, has_fluid)``; entries of fluid particles are meaningless
+    and must be masked by the caller.  ``g`` is the body acceleration now (2,).
+    """
+    fi = is_fluid[pairs.i].astype(w.dtype)
+    fj = is_fluid[pairs.j].astype(w.dtype)
+    # seen from i, neighbour j is fluid (weight fj); r_wf = r_i - r_j = dr for wall i
+    wi, wj = w * fj, w * fi
+    sum_w = scatter_pairs(pairs, wi, wj)
+    sum_pw = scatter_pairs(pairs, p[pairs.j] * wi, p[pairs.i] * wj)
+    rho_r = scatter_pairs(pairs, (rho[pairs.j] * wi)[:, None] * pairs.dr,
+                          -(rho[pairs.i] * wj)[:, None] * pairs.dr)
+    sum_vw = scatter_pairs(pairs, v[pairs.j] * wi[:, None], v[pairs.i] * wj[:, None])
+    has_fluid = sum_w > 0
+    safe = jnp.where(has_fluid, sum_w, 1.0)
+    p_wall = jnp.where(has_fluid, (sum_pw + rho_r @ g) / safe, 0.0)
+    v_mean = jnp.where(has_fluid[:, None], sum_vw / safe[:, None], v)
+    return p_wall, 2.0 * v - v_mean, has_fluid

@@ -1,0 +1,48 @@
+"""Quantities derived from a scene: smoothing length, cutoff, particle positions, dt limits."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from quanta_jax.compose.timestep import time_step_limits
+from quanta_jax.physics.sph.kernels import KERNELS
+from quanta_jax.scenes.geometry import lattice_box, wall_frame
+from quanta_jax.scenes.model import Group, Scene
+
+
+def smoothing_length(scene: Scene) -> float:
+    return scene.numerics.h_over_dx * scene.numerics.dx
+
+
+def cutoff(scene: Scene) -> float:
+    return KERNELS[scene.numerics.kernel].support * smoothing_length(scene)
+
+
+def wall_layers_needed(scene: Scene) -> int:
+    """Rows of wall particles that give a fluid particle on the wall full kernel support."""
+    return math.ceil(cutoff(scene) / scene.numerics.dx - 1e-9)
+
+
+def group_positions(scene: Scene, group: Group) -> np.ndarray:
+    dx = scene.numerics.dx
+    lo, hi = group.box
+    if group.frame is None:
+        return lattice_box(lo, hi, dx)
+    layers = group.layers if group.layers is not None else wall_layers_needed(scene)
+    return wall_frame(lo, hi, dx, layers, group.frame)
+
+
+def scene_time_step_limits(scene: Scene) -> dict:
+    mats = scene.materials
+    speeds = [math.hypot(*g.velocity) for g in scene.groups]
+    return time_step_limits(
+        h=smoothing_length(scene),
+        sound_speed=max(m.sound_speed for m in mats),
+        max_speed=max(speeds, default=0.0),
+        nu=max(m.viscosity for m in mats),
+        g=math.hypot(*scene.body_force),
+        cfl=scene.numerics.cfl,
+        has_viscosity="viscosity" in scene.effects,
+        has_body_force="body_force" in scene.effects,
+    )

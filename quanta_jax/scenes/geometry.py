@@ -1,0 +1,32 @@
+"""Particle placement on the scene lattice (cell centres of spacing dx)."""
+from __future__ import annotations
+
+import numpy as np
+
+SIDES = ("bottom", "top", "left", "right")
+
+
+def cells(lo: float, hi: float, dx: float) -> int:
+    """Number of lattice cells between lo and hi (hi - lo must be a multiple of dx)."""
+    return int(round((hi - lo) / dx))
+
+
+def lattice_box(lo, hi, dx) -> np.ndarray:
+    """Cell centres filling [lo, hi] (an (n, 2) array, x fastest)."""
+    nx, ny = cells(lo[0], hi[0], dx), cells(lo[1], hi[1], dx)
+    x = lo[0] + (np.arange(nx) + 0.5) * dx
+    y = lo[1] + (np.arange(ny) + 0.5) * dx
+    X, Y = np.meshgrid(x, y)
+    return np.stack([X.ravel(), Y.ravel()], axis=1)
+
+
+def wall_frame(lo, hi, dx, layers: int, sides) -> np.ndarray:
+    """``layers`` rows of cell centres outside [lo, hi] on the given sides, with corners
+    where two listed sides meet."""
+    ext = layers * dx
+    elo = (lo[0] - ext * ("left" in sides), lo[1] - ext * ("bottom" in sides))
+    ehi = (hi[0] + ext * ("right" in sides), hi[1] + ext * ("top" in sides))
+    pts = lattice_box(elo, ehi, dx)
+    inside = ((pts[:, 0] > lo[0]) & (pts[:, 0] < hi[0])
+              & (pts[:, 1] > lo[1]) & (pts[:, 1] < hi[1]))
+    return pts[~inside]

@@ -1,0 +1,261 @@
+"""Scene validation: every check runs before any compute, and each problem names the field
+and the fix.  All problems are reported at once."""
+from __future__ import annotations
+
+import difflib
+import math
+
+import numpy as np
+
+from quanta_jax.compose.effects import EFFECTS
+from quanta_jax.core.precision import PRECISIONS
+from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE
+from quanta_jax.physics.sph.kernels import KERNELS
+from quanta_jax.scenes.derived import (cutoff, group_positions, scene_time_step_limits,
+                                       wall_layers_needed)
+from quanta_jax.scenes.geometry import SIDES
+from quanta_jax.scenes.model import Scene
+
+
+class SceneError(ValueError):
+    """One or more invalid scene fields.  ``problems`` is a list of (field, message)."""
+
+    def __init__(self, scene_name: str, problems: list):
+        self.problems = problems
+        lines = [f"scene '{scene_name}' is invalid ({len(problems)} problem"
+                 f"{'s' if len(problems) > 1 else ''}):"]
+        lines += [f"  - {field}: {msg}" for field, msg in problems]
+        super().__init__("\n".join(lines))
+
+
+def _did_you_mean(word, options):
+    close = difflib.get_close_matches(str(word), list(options), n=1)
+    return f" Did you mean '{close[0]}'?" if close else ""
+
+
+def _is_pair(x):
+    return isinstance(x, tuple) and len(x) == 2 and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in x)
+
+
+def _is_box(b):
+    return isinstance(b, tuple) and len(b) == 2 and all(_is_pair(c) for c in b)
+
+
+def _multiple(length, dx):
+    n = length / dx
+    return abs(n - round(n)) < 1e-6 * max(1.0, n)
+
+
+def validate(scene: Scene) -> None:
+    """Raise :class:`SceneError` listing every problem with ``scene``; return None if valid."""
+    P = []
+    add = lambda field, msg: P.append((field, msg))  # noqa: E731
+    num = scene.numerics
+
+    # numerics first: geometry checks need dx
+    dx_ok = isinstance(num.dx, (int, float)) and num.dx > 0
+    if not dx_ok:
+        add("numerics.dx", f"particle spacing must be a positive length in metres, got {num.dx!r}.")
+    if num.kernel not in KERNELS:
+        add("numerics.kernel", f"unknown kernel {num.kernel!r}.{_did_you_mean(num.kernel, KERNELS)}"
+            f" Known kernels: {', '.join(KERNELS)}.")
+    if not (0.9 <= num.h_over_dx <= 2.5):
+        add("numerics.h_over_dx", f"= {num.h_over_dx} is outside [0.9, 2.5]; 1.3 is usual for "
+            "the cubic spline.")
+    if not num.t_end > 0:
+        add("numerics.t_end", f"end time must be > 0 s, got {num.t_end}.")
+    if (num.output_every is None) == (num.output_times is None):
+        add("numerics.output_every", "give exactly one of output_every or output_times.")
+    elif num.output_every is not None and not (0 < num.output_every <= num.t_end):
+        add("numerics.output_every", f"= {num.output_every} must lie in (0, t_end = {num.t_end}].")
+    elif num.output_times is not None:
+        ts = list(num.output_times)
+        if not ts or any(b <= a for a, b in zip(ts, ts[1:])) or ts[0] <= 0 or ts[-1] > num.t_end:
+            add("numerics.output_times", f"must be increasing times in (0, t_end = {num.t_end}],"
+                f" got {ts}.")
+    if num.precision not in PRECISIONS:
+        add("numerics.precision", f"must be one of {PRECISIONS}, got {num.precision!r}.")
+    if not (0 < num.cfl <= 1.0):
+        add("numerics.cfl", f"= {num.cfl} must lie in (0, 1]; 0.25 is the usual acoustic limit.")
+    if num.skin < 0:
+        add("numerics.skin", f"neighbour skin must be >= 0 (in units of h), got {num.skin}.")
+    if num.capacity_multiplier < 1.0:
+        add("numerics.capacity_multiplier", f"must be >= 1, got {num.capacity_multiplier}.")
+
+    # domain
+    d = scene.domain
+    dom_ok = _is_pair(d.lo) and _is_pair(d.hi)
+    if not dom_ok:
+        add("domain.lo/hi", "must be two [x, y] pairs in metres.")
+    elif not all(h > l for l, h in zip(d.lo, d.hi)):
+        add("domain.hi", f"= {list(d.hi)} must exceed domain.lo = {list(d.lo)} on both axes.")
+        dom_ok = False
+    if not (isinstance(d.periodic, tuple) and len(d.periodic) == 2
+            and all(isinstance(p, bool) for p in d.periodic)):
+        add("domain.periodic", f"must be two booleans [x, y], got {d.periodic!r}.")
+        dom_ok = False
+
+    # materials
+    names = [m.name for m in scene.materials]
+    if not scene.materials:
+        add("materials", "a scene needs at least one material ([[materials]]).")
+    if len(set(names)) != len(names):
+        add("materials", f"material names must be unique, got {names}.")
+    for i, m in enumerate(scene.materials):
+        f = f"materials[{i}] ({m.name})"
+        if not m.density > 0:
+            add(f"{f}.density", f"rest density must be > 0 kg/m^3, got {m.density}.")
+        if not m.sound_speed > 0:
+            add(f"{f}.sound_speed", f"must be > 0 m/s, got {m.sound_speed}; WCSPH uses about "
+                "10x the largest flow speed.")
+        if m.viscosity < 0:
+            add(f"{f}.viscosity", f"kinematic viscosity must be >= 0 m^2/s, got {m.viscosity}.")
+        if m.eos not in EQUATIONS_OF_STATE:
+            add(f"{f}.eos", f"unknown equation of state {m.eos!r}."
+                f"{_did_you_mean(m.eos, EQUATIONS_OF_STATE)} Known: "
+                f"{', '.join(EQUATIONS_OF_STATE)}.")
+        if not m.tait_gamma > 0:
+            add(f"{f}.tait_gamma", f"must be > 0, got {m.tait_gamma}.")
+
+    # effects
+    seen = set()
+    for i, e in enumerate(scene.effects):
+        if e not in EFFECTS:
+            add(f"effects[{i}]", f"{e!r} is not a known effect.{_did_you_mean(e, EFFECTS)} "
+                f"Known effects: {', '.join(EFFECTS)}.")
+        elif e in seen:
+            add(f"effects[{i}]", f"{e!r} is listed twice.")
+        else:
+            for req in EFFECTS[e].requires:
+                if req not in scene.effects:
+                    add(f"effects[{i}]", f"{e!r} needs {req!r}: add it to effects.")
+        seen.add(e)
+    has_g = any(v != 0 for v in scene.body_force)
+    if "body_force" in scene.effects and not has_g:
+        add("body_force", "effects lists 'body_force' but body_force is [0, 0]: set the "
+            "acceleration or drop the effect.")
+    if has_g and "body_force" not in scene.effects:
+        add("effects", f"body_force = {list(scene.body_force)} is set but 'body_force' is not "
+            "in effects: add it, or the force is ignored.")
+    av = scene.artificial_viscosity
+    if not (_is_pair(av) and min(av) >= 0):
+        add("artificial_viscosity", f"must be [alpha, beta] >= 0, got {av!r}.")
+    elif "artificial_viscosity" in scene.effects and av[0] == 0 and av[1] == 0:
+        add("artificial_viscosity", "effects lists 'artificial_viscosity' but alpha = beta = 0:"
+            " set artificial_viscosity = [alpha, beta] (e.g. [0.02, 0]) or drop the effect.")
+    if scene.body_force_ramp < 0:
+        add("body_force_ramp", f"must be >= 0 s, got {scene.body_force_ramp}.")
+    if "viscosity" in scene.effects and scene.materials and all(
+            m.viscosity == 0 for m in scene.materials):
+        add("effects", "lists 'viscosity' but every material has viscosity = 0: set "
+            "materials[].viscosity or drop the effect.")
+
+    # groups
+    gnames = [g.name for g in scene.groups]
+    if not scene.groups:
+        add("groups", "a scene needs at least one particle group ([[groups]]).")
+    if len(set(gnames)) != len(gnames):
+        add("groups", f"group names must be unique, got {gnames}.")
+    wall_models = [e for e in scene.effects if e in EFFECTS and EFFECTS[e].wall_model]
+    kinds = [g.kind for g in scene.groups]
+    if scene.groups and "fluid" not in kinds:
+        add("groups", "no group has kind = 'fluid': nothing would move.")
+    if "wall" in kinds and not wall_models:
+        known = [n for n, e in EFFECTS.items() if e.wall_model]
+        add("effects", f"the scene has wall groups but no wall model: add one of {known}.")
+    if wall_models and "wall" not in kinds:
+        add("effects", f"lists {wall_models[0]!r} but no group has kind = 'wall'.")
+    positions = []
+    for i, g in enumerate(scene.groups):
+        f = f"groups[{i}] ({g.name})"
+        ok = True
+        if g.kind not in ("fluid", "wall"):
+            add(f"{f}.kind", f"must be 'fluid' or 'wall', got {g.kind!r}.")
+            ok = False
+        if g.material not in names:
+            add(f"{f}.material", f"{g.material!r} is not a scene material."
+                f"{_did_you_mean(g.material, names)} Materials: {', '.join(names)}.")
+        if not _is_pair(g.velocity):
+            add(f"{f}.velocity", f"must be [vx, vy] in m/s, got {g.velocity!r}.")
+        if not _is_box(g.box):
+            add(f"{f}.box", f"must be [[x0, y0], [x1, y1]] in metres, got {g.box!r}.")
+            continue
+        (x0, y0), (x1, y1) = g.box
+        if not (x1 > x0 and y1 > y0):
+            add(f"{f}.box", f"upper corner {[x1, y1]} must exceed lower corner {[x0, y0]}.")
+            continue
+        if g.frame is not None:
+            bad = [s for s in g.frame if s not in SIDES]
+            if g.kind != "wall":
+                add(f"{f}.frame", "only wall groups can be frames.")
+            if bad or not g.frame:
+                add(f"{f}.frame", f"sides must be from {SIDES}, got {list(g.frame)}.")
+                ok = False
+            if g.layers is not None and g.layers < 1:
+                add(f"{f}.layers", f"must be >= 1, got {g.layers}.")
+                ok = False
+            elif dx_ok and num.kernel in KERNELS and g.layers is not None \
+                    and g.layers < wall_layers_needed(scene):
+                add(f"{f}.layers", f"= {g.layers} rows are fewer than the kernel support needs "
+                    f"({wall_layers_needed(scene)}): fluid at the wall would lack support.")
+        if not dx_ok:
+            continue
+        for k, (a, b) in enumerate(((x0, x1), (y0, y1))):
+            if not _multiple(b - a, num.dx):
+                add(f"{f}.box", f"{'xy'[k]}-extent {b - a:g} m is not a multiple of dx = "
+                    f"{num.dx:g} m ({(b - a) / num.dx:.3f} cells): adjust the box or dx.")
+                ok = False
+        if not ok or num.kernel not in KERNELS:
+            continue
+        pts = group_positions(scene, g)
+        if len(pts) == 0:
+            add(f"{f}.box", f"the box holds no lattice cell of size dx = {num.dx:g} m: the "
+                "group is empty.")
+            continue
+        if dom_ok:
+            lo, hi = np.array(d.lo), np.array(d.hi)
+            outside = np.any((pts < lo - 1e-12) | (pts > hi + 1e-12), axis=1)
+            if outside.any():
+                p = pts[outside][0]
+                add(f"{f}", f"{outside.sum()} particles lie outside the domain (e.g. at "
+                    f"({p[0]:.4g}, {p[1]:.4g})): enlarge domain.lo/hi or move the group.")
+        positions.append((f, pts))
+
+    # overlapping groups
+    for a in range(len(positions)):
+        for b in range(a + 1, len(positions)):
+            (fa, pa), (fb, pb) = positions[a], positions[b]
+            key = lambda p: set(map(tuple, np.floor(p / num.dx).astype(np.int64)))  # noqa: E731
+            common = key(pa) & key(pb)
+            if common:
+                add(f"{fb}", f"{len(common)} particles coincide with particles of {fa}: "
+                    "groups must not overlap.")
+
+    if dom_ok and dx_ok and num.kernel in KERNELS:
+        rc = cutoff(scene)
+        for k in (0, 1):
+            if d.periodic[k]:
+                L = d.hi[k] - d.lo[k]
+                if L < 3 * rc:
+                    add("domain.periodic", f"periodic {'xy'[k]}-length {L:g} m is shorter than "
+                        f"3 kernel cutoffs ({3 * rc:g} m): lengthen the domain.")
+                if not _multiple(L, num.dx):
+                    add("domain.hi", f"periodic {'xy'[k]}-length {L:g} m is not a multiple of dx"
+                        f" = {num.dx:g} m: the lattice would not close across the boundary.")
+
+    # time step
+    if not P:
+        limits = scene_time_step_limits(scene)
+        dt_max = min(limits.values())
+        if num.dt is not None:
+            if not num.dt > 0:
+                add("numerics.dt", f"must be > 0 s, got {num.dt}.")
+            elif num.dt > dt_max * (1 + 1e-9):
+                which = min(limits, key=limits.get)
+                add("numerics.dt", f"= {num.dt:g} s exceeds the stable limit {dt_max:.4g} s "
+                    f"({which}): lower dt, or omit it to use the automatic step.")
+        if not math.isfinite(dt_max):
+            add("numerics", "could not determine a stable time step.")
+    if P:
+        raise SceneError(scene.name, P)

@@ -1,0 +1,13 @@
+"""Validations (the lab layer): bundled cases run against analytical or published values.
+
+Each entry of ``VALIDATIONS`` is ``fn(tier, precision) -> bool`` and prints its table;
+``quanta validate NAME --tier coarse|full|study`` calls it.
+"""
+from quanta_jax.validation.hydrostatic import validate_hydrostatic
+from quanta_jax.validation.poiseuille import validate_poiseuille, validate_poiseuille_quanta
+
+VALIDATIONS = {
+    "poiseuille": validate_poiseuille,
+    "poiseuille_quanta": validate_poiseuille_quanta,
+    "hydrostatic": validate_hydrostatic,
+}
