@@ -71,7 +71,8 @@ def _frame(pressure, sim, state, nbrs):
 
 def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
         log=print) -> RunResult:
-    """Run ``scene`` (a :class:`Scene`, TOML path or bundled case name) to its end time.
+    """Run ``scene`` (a :class:`Scene`, TOML path, bundled case name, or an already
+    prepared :class:`Simulation`) to its end time.
 
     Frames go to the HDF5 file ``out`` (if given) as soon as each is computed, and are kept
     in memory when ``keep_frames``.  Raises :class:`InstabilityError` (after writing the last
@@ -79,9 +80,12 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
     """
     from quanta_jax.scenes.cases import resolve_scene
 
-    scene = resolve_scene(scene) if not isinstance(scene, Scene) else scene
     t0 = time.perf_counter()
-    sim = prepare(scene)
+    if isinstance(scene, Simulation):
+        sim, scene = scene, scene.scene
+    else:
+        scene = scene if isinstance(scene, Scene) else resolve_scene(scene)
+        sim = prepare(scene)
     num = scene.numerics
     limits = ", ".join(f"{k} {v:.3g} s" for k, v in sim.limits.items())
     if log:

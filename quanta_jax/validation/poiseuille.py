@@ -47,13 +47,8 @@ def poiseuille_errors(result) -> list:
         ue = poiseuille_startup(y, fr["t"], F, NU, L)
         rows.append({"t": fr["t"], "rel_L2": float(np.linalg.norm(u - ue) / np.linalg.norm(ue)),
                      "max_err": float(np.abs(u - ue).max() / u_max),
-                     "u_centre": float(np.interp(L / 2, *_profile(y, u)))})
+                     "u_centre": float(u[np.abs(y - L / 2) < 0.6 * sc.numerics.dx].mean())})
     return rows
-
-
-def _profile(y, u):
-    ys = np.unique(np.round(y, 12))
-    return ys, np.array([u[np.isclose(y, v, rtol=0, atol=1e-12)].mean() for v in ys])
 
 
 def run_poiseuille(n_across=40, precision="float32", setup="morris", log=None):

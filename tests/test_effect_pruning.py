@@ -1,0 +1,42 @@
+"""The step is composed at trace time from exactly the scene's effects: an effect the scene
+does not list must not appear in the traced program (checked on the jaxpr's name stacks)."""
+import jax
+import jax.extend  # noqa: F401  (jaxprs_in_params)
+
+from quanta_jax.driver.simulation import prepare
+
+
+def traced_scopes(sim) -> set:
+    jaxpr = jax.make_jaxpr(sim.step)(sim.state, sim.nbrs, sim.params)
+    names = set()
+
+    def walk(jx):
+        for eqn in jx.eqns:
+            names.update(str(eqn.source_info.name_stack).split("/"))
+            for sub in jax.extend.core.jaxprs_in_params(eqn.params):
+                walk(sub)
+
+    walk(jaxpr.jaxpr)
+    return names
+
+
+def test_viscosity_and_gravity_traced_only_when_listed(tank_scene):
+    full = traced_scopes(prepare(tank_scene))
+    assert {"viscosity", "body_force", "pressure", "continuity", "adami_walls"} <= full
+
+    lean = tank_scene.replace(effects=("continuity", "pressure", "adami_walls"),
+                              body_force=(0.0, 0.0))
+    scopes = traced_scopes(prepare(lean))
+    assert "viscosity" not in scopes
+    assert "body_force" not in scopes
+    assert {"pressure", "continuity", "adami_walls"} <= scopes
+
+
+def test_pruned_program_is_smaller(tank_scene):
+    def n_eqns(scene):
+        sim = prepare(scene)
+        return len(jax.make_jaxpr(sim.step)(sim.state, sim.nbrs, sim.params).jaxpr.eqns)
+
+    lean = tank_scene.replace(effects=("continuity", "pressure", "adami_walls"),
+                              body_force=(0.0, 0.0))
+    assert n_eqns(lean) < n_eqns(tank_scene)

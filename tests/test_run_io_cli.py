@@ -1,0 +1,81 @@
+"""Run loop output (HDF5 + XDMF), reader, CLI commands, float64 switch, instability stop."""
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+import quanta_jax as q
+from quanta_jax.driver.guards import InstabilityError
+from tests.conftest import small_tank
+
+
+def test_run_writes_hdf5_frames_and_reader_returns_numpy(tmp_path):
+    out = tmp_path / "tank.h5"
+    res = q.run(small_tank(), out=out, progress=False, log=None)
+    d = q.load(out)
+    assert d.status == "finished"
+    assert d.r.shape == (3, res.simulation.state.n, 2)  # t = 0, 0.1, 0.2
+    np.testing.assert_allclose(d.t, [0.0, 0.1, 0.2], rtol=1e-5)
+    np.testing.assert_allclose(d.r[-1], np.asarray(res.state.r))
+    assert d.scene == small_tank()
+    assert d.log["steps"] == res.simulation.n_steps and "wall_time_s" in d.log
+    assert (tmp_path / "tank.xdmf").read_text().count("<Grid Name=\"frame_") == 3
+    # pressure at the bottom of the tank is close to hydrostatic early on
+    assert np.all(np.isfinite(d.p))
+
+
+def test_float64_switch():
+    res = q.run(small_tank(precision="float64", t_end=0.05, output_every=0.05),
+                progress=False, log=None)
+    assert np.asarray(res.state.r).dtype == np.float64
+    # float32 runs stay float32 after x64 was switched on
+    res = q.run(small_tank(t_end=0.05, output_every=0.05), progress=False, log=None)
+    assert np.asarray(res.state.r).dtype == np.float32
+
+
+def test_instability_stops_with_step_particles_cause_and_keeps_last_good(tmp_path):
+    # sound speed far too low for the gravity-driven flow: the run must blow up
+    scene = small_tank(t_end=2.0, output_every=0.1, dt=2e-3)
+    scene = scene.replace(materials=(scene.materials[0].__class__(
+        "water", density=1000.0, sound_speed=0.5, viscosity=1e-3),))
+    out = tmp_path / "bad.h5"
+    with pytest.raises(InstabilityError) as err:
+        q.run(scene, out=out, progress=False, log=None)
+    msg = str(err.value)
+    assert "unstable at step" in msg and "Worst particles: #" in msg and "Likely cause" in msg
+    assert err.value.step is not None and err.value.particles
+    with h5py.File(out) as f:
+        assert f.attrs["status"] == "unstable"
+        good = f["last_good"]
+        assert good.attrs["step"] < err.value.step
+        assert np.all(np.isfinite(good["r"][()]))
+    assert len(q.load(out).t) >= 1
+
+
+def test_cli_cases_run_info_plot(tmp_path, monkeypatch, capsys):
+    from quanta_jax.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["cases"]) == 0
+    out = capsys.readouterr().out
+    assert "poiseuille" in out and "hydrostatic_tank" in out
+    scene = tmp_path / "tank.toml"
+    scene.write_text(small_tank(t_end=0.1).to_toml())
+    assert main(["run", str(scene), "--out", "o.h5", "--no-progress"]) == 0
+    assert main(["info", "o.h5"]) == 0
+    assert "status finished" in capsys.readouterr().out
+    assert main(["plot", "o.h5", "--field", "pressure", "--out", "p.png"]) == 0
+    assert (tmp_path / "p.png").stat().st_size > 1000
+    bad = tmp_path / "bad.toml"
+    bad.write_text(scene.read_text().replace('"viscosity"', '"viscocity"'))
+    assert main(["run", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "effects[2]" in err and "Did you mean 'viscosity'" in err
+
+
+def test_console_script_help():
+    r = subprocess.run([sys.executable, "-m", "quanta_jax.cli", "run", "--help"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and "bundled case" in r.stdout

@@ -1,0 +1,94 @@
+"""Bad input: every invalid scene is refused before compute with an error naming the field."""
+import dataclasses
+
+import pytest
+
+from quanta_jax.scenes.model import Scene, SceneFormatError
+from quanta_jax.scenes.validate import SceneError, validate
+from tests.conftest import small_tank
+
+
+def _mat(scene, **kw):
+    return scene.replace(materials=(dataclasses.replace(scene.materials[0], **kw),))
+
+
+def _group(scene, i, **kw):
+    gs = list(scene.groups)
+    gs[i] = dataclasses.replace(gs[i], **kw)
+    return scene.replace(groups=tuple(gs))
+
+
+BASE = small_tank()
+CASES = {
+    "unknown effect": (BASE.replace(effects=BASE.effects[:-1] + ("viscocity", "adami_walls")),
+                       "effects[4]", "viscosity"),
+    "negative density": (_mat(BASE, density=-1000.0), "density", "> 0"),
+    "zero sound speed": (_mat(BASE, sound_speed=0.0), "sound_speed", "> 0"),
+    "negative viscosity": (_mat(BASE, viscosity=-1.0), "viscosity", ">= 0"),
+    "unknown eos": (_mat(BASE, eos="taitt"), "eos", "tait"),
+    "dt above stable limit": (BASE.with_numerics(dt=0.01), "numerics.dt", "stable limit"),
+    "particles outside domain": (BASE.replace(domain=dataclasses.replace(
+        BASE.domain, hi=(0.9, 1.0))), "groups[0] (water)", "outside the domain"),
+    "empty group": (_group(BASE, 0, box=((0.0, 0.0), (1.0, 0.0))), "groups[0] (water).box",
+                    "must exceed"),
+    "box not a multiple of dx": (_group(BASE, 0, box=((0.0, 0.0), (1.0, 0.52))),
+                                 "groups[0] (water).box", "multiple of dx"),
+    "periodic axis too short": (BASE.replace(domain=dataclasses.replace(
+        BASE.domain, lo=(0.0, -0.2), hi=(0.25, 1.0), periodic=(True, False)),
+        groups=(dataclasses.replace(BASE.groups[0], box=((0.0, 0.0), (0.25, 0.5))),
+                dataclasses.replace(BASE.groups[1], box=((0.0, 0.0), (0.25, 0.7)),
+                                    frame=("bottom",)))), "domain.periodic", "3 kernel cutoffs"),
+    "unknown kernel": (BASE.with_numerics(kernel="cubic"), "numerics.kernel", "cubic_spline"),
+    "unknown material": (_group(BASE, 0, material="watr"), "material", "water"),
+    "walls without wall model": (BASE.replace(effects=("continuity", "pressure", "viscosity",
+                                                       "body_force")), "effects", "wall model"),
+    "body force set but not listed": (BASE.replace(effects=("continuity", "pressure",
+                                                            "viscosity", "adami_walls")),
+                                      "effects", "body_force"),
+    "viscosity listed but zero": (_mat(BASE, viscosity=0.0), "effects", "viscosity = 0"),
+    "overlapping groups": (_group(BASE, 1, frame=None), "groups[1] (tank)", "coincide"),
+    "too few wall layers": (_group(BASE, 1, layers=1), "layers", "fewer"),
+    "bad precision": (BASE.with_numerics(precision="float16"), "numerics.precision", "float32"),
+    "output interval beyond end": (BASE.with_numerics(output_every=5.0),
+                                   "numerics.output_every", "t_end"),
+    "missing effect dependency": (BASE.replace(effects=("continuity", "viscosity", "body_force",
+                                                        "adami_walls")), "effects[3]",
+                                  "needs 'pressure'"),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_invalid_scene_names_field_and_fix(name):
+    scene, field, hint = CASES[name]
+    with pytest.raises(SceneError) as err:
+        validate(scene)
+    text = str(err.value)
+    assert field in text, text
+    assert hint in text, text
+
+
+def test_valid_scene_passes():
+    validate(BASE)
+
+
+def test_toml_round_trip_and_unknown_key():
+    text = BASE.to_toml()
+    assert Scene.from_toml(text) == BASE
+    with pytest.raises(SceneFormatError, match="numerics.dxx: unknown key. Did you mean 'dx'"):
+        Scene.from_toml(text.replace("dx = 0.05", "dxx = 0.05"))
+    with pytest.raises(SceneFormatError, match="required key is missing"):
+        Scene.from_toml(text.replace('name = "small_tank"', ""))
+
+
+def test_all_problems_reported_at_once():
+    bad = _mat(BASE, density=-1.0, sound_speed=-1.0)
+    with pytest.raises(SceneError) as err:
+        validate(bad)
+    assert len(err.value.problems) >= 2
+
+
+def test_bundled_cases_are_valid():
+    from quanta_jax.scenes.cases import case_names, load_case
+
+    for name in case_names():
+        validate(load_case(name))
