@@ -4,9 +4,12 @@ An effect contributes in up to three stages of one rate evaluation (one pair geo
 
 * ``fields``: derived per-particle fields, in registry order (the equation of state sets
   ``p``; a wall model then overwrites wall entries of ``p``, ``rho`` and ``v_visc``);
-* ``acceleration``: an addition to dv/dt;
-* ``density_rate``: an addition to d rho/dt, evaluated with the velocity predicted half a
+* ``acceleration``: an addition to dv/dt, as pair terms (:class:`PairTerms`) or a
+  per-particle array;
+* ``density_rate``: pair terms of d rho/dt, evaluated with the velocity predicted half a
   step ahead (see ``quanta_jax.compose.integrators``).
+
+Pair terms of all effects are added pair by pair and scattered once per stage.
 
 The step builder (``quanta_jax.compose.step``) calls exactly the effects a scene lists, each
 inside ``jax.named_scope(effect name)``, so an effect a scene does not list is never traced.

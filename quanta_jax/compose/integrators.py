@@ -14,11 +14,13 @@ cf. Adami, Hu & Adams 2013, J. Comput. Phys. 241:292, eq. 13-15):
 so the density moves with the time-centred velocity, and a and D share one pair geometry
 (one neighbour pass per step).  Using the previous step's velocity in D instead lags the
 acoustic feedback and makes a resting tank blow up (measured: hydrostatic tank, t ~ 0.8).
-Rates of particles that do not move freely (walls) are zero.
+Walls are fixed in space; their velocity is a boundary value (e.g. a sliding lid).
 """
 from __future__ import annotations
 
 import jax.numpy as jnp
+
+from quanta_jax.core.state import Kind
 
 
 def kick_drift_kick(rates_fn, domain, neighbour_update, dt: float):
@@ -35,7 +37,9 @@ def kick_drift_kick(rates_fn, domain, neighbour_update, dt: float):
     def step(state, nbrs, params):
         dtc = jnp.asarray(dt, state.r.dtype)
         v_half = state.v + 0.5 * dtc * state.dv
-        r = domain.wrap(state.r + dtc * v_half)
+        # wall particles stay put: their velocity is the wall's surface velocity (a lid)
+        moves = (state.kind == Kind.FLUID)[:, None]
+        r = domain.wrap(jnp.where(moves, state.r + dtc * v_half, state.r))
         nbrs = neighbour_update(r, nbrs)
         step_no = state.step + 1
         # time from the step count: accumulating t += dt drifts in float32

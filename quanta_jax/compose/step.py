@@ -13,7 +13,7 @@ import jax.numpy as jnp
 
 from quanta_jax.compose.effects import EFFECTS, Context
 from quanta_jax.compose.integrators import kick_drift_kick
-from quanta_jax.core.neighbours import NeighbourFns, pair_geometry
+from quanta_jax.core.neighbours import NeighbourFns, PairTerms, pair_geometry, scatter_terms
 from quanta_jax.core.space import Domain
 from quanta_jax.core.state import Kind
 from quanta_jax.physics.body_force import ramped_body_force
@@ -70,22 +70,31 @@ def build_rates(model: StepModel):
     def rates(state, nbrs, params, lookahead):
         ctx = evaluate_fields(model, state, nbrs, params)
         fluid = ctx.is_fluid
-        dv = jnp.zeros_like(state.v)
-        for e in model.chosen:
-            if e.acceleration is not None:
-                with jax.named_scope(e.name):
-                    dv = dv + e.acceleration(ctx)
+        dv = _sum_stage(ctx, [e.name for e in model.chosen if e.acceleration is not None],
+                        lambda e: e.acceleration(ctx), jnp.zeros_like(state.v))
         # only fluid particles move freely; walls keep their prescribed velocity
         dv = dv * fluid[:, None]
         v_ahead = state.v + lookahead * dv
-        drho = jnp.zeros_like(state.rho)
-        for e in model.chosen:
-            if e.density_rate is not None:
-                with jax.named_scope(e.name):
-                    drho = drho + e.density_rate(ctx, v_ahead)
+        drho = _sum_stage(ctx, [e.name for e in model.chosen if e.density_rate is not None],
+                          lambda e: e.density_rate(ctx, v_ahead), jnp.zeros_like(state.rho))
         return dv, drho * fluid
 
     return rates
+
+
+def _sum_stage(ctx, names, contribution, zero):
+    """Add each effect's contribution: pair terms pair by pair (one scatter), arrays as is."""
+    terms, total = None, zero
+    for name in names:
+        with jax.named_scope(name):
+            out = contribution(EFFECTS[name])
+        if isinstance(out, PairTerms):
+            terms = out if terms is None else terms + out
+        else:
+            total = total + out
+    if terms is not None:
+        total = total + scatter_terms(ctx.pairs, terms)
+    return total
 
 
 def build_step(model: StepModel):

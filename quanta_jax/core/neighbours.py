@@ -11,7 +11,7 @@ holds.  The run loop reads it after every chunk, reallocates from the end-of-chu
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import jax.numpy as jnp
 from jax.ops import segment_sum
@@ -83,13 +83,29 @@ def pair_geometry(domain: Domain, nbrs, r) -> Pairs:
     return Pairs(i=i, j=j, mask=mask, dr=dr, dist=dist, n=n)
 
 
-def scatter_pairs(pairs: Pairs, to_i, to_j):
-    """Sum per-pair values onto particles: ``out[i] += to_i``, ``out[j] += to_j``.
+class PairTerms(NamedTuple):
+    """Per-pair contributions of one pair sum: ``to_i`` goes to particle i, ``to_j`` to j.
 
-    Padding pairs carry index n and are dropped by ``segment_sum``.
+    Physics functions return these instead of scattering, so the step builder can add the
+    terms of several effects pair by pair and scatter once (scatters dominate on CPU).
     """
-    return (segment_sum(to_i, pairs.i, num_segments=pairs.n)
-            + segment_sum(to_j, pairs.j, num_segments=pairs.n))
+
+    to_i: jnp.ndarray
+    to_j: jnp.ndarray
+
+    def __add__(self, other):
+        return PairTerms(self.to_i + other.to_i, self.to_j + other.to_j)
+
+
+def scatter_pairs(pairs: Pairs, to_i, to_j):
+    """Sum per-pair values onto particles: ``out[i] += to_i``, ``out[j] += to_j``, as one
+    segment sum.  Padding pairs carry index n and are dropped."""
+    idx = jnp.concatenate([pairs.i, pairs.j])
+    return segment_sum(jnp.concatenate([to_i, to_j]), idx, num_segments=pairs.n)
+
+
+def scatter_terms(pairs: Pairs, terms: PairTerms):
+    return scatter_pairs(pairs, terms.to_i, terms.to_j)
 
 
 def count_pairs(domain: Domain, r, cutoff: float) -> int:

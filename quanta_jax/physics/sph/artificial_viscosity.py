@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from quanta_jax.core.neighbours import Pairs, scatter_pairs
+from quanta_jax.core.neighbours import PairTerms, Pairs
 
 
 def artificial_viscous_acceleration(pairs: Pairs, dw, h, v, rho, mass, c, alpha, beta):
@@ -21,4 +21,4 @@ def artificial_viscous_acceleration(pairs: Pairs, dw, h, v, rho, mass, c, alpha,
     rho_ij = 0.5 * (rho[pairs.i] + rho[pairs.j])
     pi = jnp.where(vr < 0, (-alpha * c_ij * mu + beta * mu * mu) / rho_ij, 0.0)
     f = (pi * dw / pairs.dist)[:, None] * pairs.dr
-    return scatter_pairs(pairs, -mass[pairs.j][:, None] * f, mass[pairs.i][:, None] * f)
+    return PairTerms(-mass[pairs.j][:, None] * f, mass[pairs.i][:, None] * f)

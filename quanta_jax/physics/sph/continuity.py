@@ -4,12 +4,12 @@
 """
 from __future__ import annotations
 
-from quanta_jax.core.neighbours import Pairs, scatter_pairs
+from quanta_jax.core.neighbours import PairTerms, Pairs
 
 
 def continuity_density_rate(pairs: Pairs, dw, v, mass):
-    """Density rate for every particle.  ``dw`` is dW/dr per pair."""
+    """Pair terms of the density rate.  ``dw`` is dW/dr per pair."""
     vij = v[pairs.i] - v[pairs.j]
     # v_ij . grad_i W_ij, identical seen from j (both factors change sign)
     vdw = (vij * pairs.dr).sum(-1) * dw / pairs.dist
-    return scatter_pairs(pairs, mass[pairs.j] * vdw, mass[pairs.i] * vdw)
+    return PairTerms(mass[pairs.j] * vdw, mass[pairs.i] * vdw)

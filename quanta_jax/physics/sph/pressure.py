@@ -6,11 +6,11 @@ Momentum-conserving pair by pair.
 """
 from __future__ import annotations
 
-from quanta_jax.core.neighbours import Pairs, scatter_pairs
+from quanta_jax.core.neighbours import PairTerms, Pairs
 
 
 def pressure_acceleration(pairs: Pairs, dw, p, rho, mass):
     pr = p / rho**2
     coef = (pr[pairs.i] + pr[pairs.j]) * dw / pairs.dist  # times dr gives the kernel gradient
     f = coef[:, None] * pairs.dr
-    return scatter_pairs(pairs, -mass[pairs.j][:, None] * f, mass[pairs.i][:, None] * f)
+    return PairTerms(-mass[pairs.j][:, None] * f, mass[pairs.i][:, None] * f)

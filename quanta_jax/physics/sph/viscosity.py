@@ -7,7 +7,7 @@ viscous term: wall models replace a wall particle's velocity by its no-slip mirr
 """
 from __future__ import annotations
 
-from quanta_jax.core.neighbours import Pairs, scatter_pairs
+from quanta_jax.core.neighbours import PairTerms, Pairs
 
 
 def laminar_viscous_acceleration(pairs: Pairs, dw, h, v, rho, mass, nu):
@@ -17,4 +17,4 @@ def laminar_viscous_acceleration(pairs: Pairs, dw, h, v, rho, mass, nu):
     coef = (mu[pairs.i] + mu[pairs.j]) / (rho[pairs.i] * rho[pairs.j]) * f
     vij = v[pairs.i] - v[pairs.j]
     g = coef[:, None] * vij
-    return scatter_pairs(pairs, mass[pairs.j][:, None] * g, -mass[pairs.i][:, None] * g)
+    return PairTerms(mass[pairs.j][:, None] * g, -mass[pairs.i][:, None] * g)

@@ -26,13 +26,15 @@ def adami_wall_fields(pairs: Pairs, w, is_fluid, p, rho, v, g):
     """
     fi = is_fluid[pairs.i].astype(w.dtype)
     fj = is_fluid[pairs.j].astype(w.dtype)
-    # seen from i, neighbour j is fluid (weight fj); r_wf = r_i - r_j = dr for wall i
-    wi, wj = w * fj, w * fi
-    sum_w = scatter_pairs(pairs, wi, wj)
-    sum_pw = scatter_pairs(pairs, p[pairs.j] * wi, p[pairs.i] * wj)
-    rho_r = scatter_pairs(pairs, (rho[pairs.j] * wi)[:, None] * pairs.dr,
-                          -(rho[pairs.i] * wj)[:, None] * pairs.dr)
-    sum_vw = scatter_pairs(pairs, v[pairs.j] * wi[:, None], v[pairs.i] * wj[:, None])
+    # seen from i, neighbour j is fluid (weight fj); r_wf = r_i - r_j = dr for wall i.
+    # One scatter of six channels: W, p W, rho r W (2), v W (2).
+    wi, wj = (w * fj)[:, None], (w * fi)[:, None]
+    to_i = wi * jnp.concatenate([jnp.ones_like(wi), p[pairs.j][:, None],
+                                 rho[pairs.j][:, None] * pairs.dr, v[pairs.j]], axis=1)
+    to_j = wj * jnp.concatenate([jnp.ones_like(wj), p[pairs.i][:, None],
+                                 -rho[pairs.i][:, None] * pairs.dr, v[pairs.i]], axis=1)
+    sums = scatter_pairs(pairs, to_i, to_j)
+    sum_w, sum_pw, rho_r, sum_vw = sums[:, 0], sums[:, 1], sums[:, 2:4], sums[:, 4:6]
     has_fluid = sum_w > 0
     safe = jnp.where(has_fluid, sum_w, 1.0)
     p_wall = jnp.where(has_fluid, (sum_pw + rho_r @ g) / safe, 0.0)
