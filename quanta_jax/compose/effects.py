@@ -79,7 +79,7 @@ def inverse_equation_of_state(ctx: Context, p):
             P.background_pressure[mat])
     names = sorted(set(ctx.eos))
     rho = jnp.zeros_like(p)
-    for k, name in enumerate(names):
+    for name in names:
         sel = jnp.array([e == name for e in ctx.eos])[mat]
         rho = jnp.where(sel, EQUATIONS_OF_STATE[name][1](p, *args), rho)
     return rho

@@ -34,7 +34,7 @@ def neighbour_list(domain: Domain, cutoff: float, skin: float,
                    capacity_multiplier: float = 1.25) -> NeighbourFns:
     """Cell-list neighbour search with a Verlet skin ``skin`` [m] over ``domain``."""
     pad = tuple(0.0 if p else 2.0 * (cutoff + skin) for p in domain.periodic)
-    origin = jnp.array([l - p for l, p in zip(domain.lo, pad)])
+    origin = jnp.array([lo - p for lo, p in zip(domain.lo, pad)])
     box = jnp.array([L + 2 * p for L, p in zip(domain.length, pad)])
     disp, _ = space.periodic(box)
     fn = partition.neighbor_list(

@@ -20,7 +20,7 @@ class Domain:
 
     @property
     def length(self) -> tuple[float, float]:
-        return tuple(h - l for l, h in zip(self.lo, self.hi))
+        return tuple(h - lo for lo, h in zip(self.lo, self.hi))
 
     def displacement(self, ra, rb):
         """r_a - r_b with the minimum-image convention on periodic axes."""

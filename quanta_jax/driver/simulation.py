@@ -15,8 +15,12 @@ from quanta_jax.core.precision import real_dtype
 from quanta_jax.core.space import Domain
 from quanta_jax.core.state import Kind, ParticleState
 from quanta_jax.physics.sph.kernels import get_kernel
-from quanta_jax.scenes.derived import (cutoff, group_positions, scene_time_step_limits,
-                                       smoothing_length)
+from quanta_jax.scenes.derived import (
+    cutoff,
+    group_positions,
+    scene_time_step_limits,
+    smoothing_length,
+)
 from quanta_jax.scenes.model import Scene
 from quanta_jax.scenes.validate import validate
 

@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import tomllib
 from pathlib import Path
 from typing import Optional
 
 import tomli_w
+import tomllib
 
 
 class SceneFormatError(ValueError):

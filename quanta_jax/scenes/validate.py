@@ -11,8 +11,12 @@ from quanta_jax.compose.effects import EFFECTS
 from quanta_jax.core.precision import PRECISIONS
 from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE
 from quanta_jax.physics.sph.kernels import KERNELS
-from quanta_jax.scenes.derived import (cutoff, group_positions, scene_time_step_limits,
-                                       wall_layers_needed)
+from quanta_jax.scenes.derived import (
+    cutoff,
+    group_positions,
+    scene_time_step_limits,
+    wall_layers_needed,
+)
 from quanta_jax.scenes.geometry import SIDES
 from quanta_jax.scenes.model import Scene
 
@@ -88,7 +92,7 @@ def validate(scene: Scene) -> None:
     dom_ok = _is_pair(d.lo) and _is_pair(d.hi)
     if not dom_ok:
         add("domain.lo/hi", "must be two [x, y] pairs in metres.")
-    elif not all(h > l for l, h in zip(d.lo, d.hi)):
+    elif not all(h > lo for lo, h in zip(d.lo, d.hi)):
         add("domain.hi", f"= {list(d.hi)} must exceed domain.lo = {list(d.lo)} on both axes.")
         dom_ok = False
     if not (isinstance(d.periodic, tuple) and len(d.periodic) == 2

@@ -89,7 +89,7 @@ def validate_poiseuille_quanta(tier="full", precision="float32") -> bool:
     return _report(*run_poiseuille(n, precision, setup="quanta"))
 
 
-def poiseuille_study(resolutions=(10, 20, 40, 80), precisions=("float32", "float64")) -> bool:
+def poiseuille_study(resolutions=(20, 40, 80), precisions=("float32", "float64")) -> bool:
     """Cost table: particles, steps, wall time and steady error per resolution/precision."""
     print(f"{'across':>6} {'particles':>9} {'steps':>7} {'precision':>9} {'wall [s]':>9} "
           f"{'steady rel L2':>13} {'max|err|/u_max':>14}")

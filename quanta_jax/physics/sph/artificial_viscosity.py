@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from quanta_jax.core.neighbours import PairTerms, Pairs
+from quanta_jax.core.neighbours import Pairs, PairTerms
 
 
 def artificial_viscous_acceleration(pairs: Pairs, dw, h, v, rho, mass, c, alpha, beta):

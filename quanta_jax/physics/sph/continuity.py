@@ -4,7 +4,7 @@
 """
 from __future__ import annotations
 
-from quanta_jax.core.neighbours import PairTerms, Pairs
+from quanta_jax.core.neighbours import Pairs, PairTerms
 
 
 def continuity_density_rate(pairs: Pairs, dw, v, mass):

@@ -21,7 +21,10 @@ class Kernel:
 
 
 def _cubic_w(r, h):
-    """W4 cubic spline (Monaghan 1992, Annu. Rev. Astron. Astrophys. 30:543), sigma = 10/(7 pi h^2)."""
+    """W4 cubic spline (Monaghan 1992, Annu. Rev. Astron. Astrophys. 30:543).
+
+    W = sigma [(2 - q)^3 / 4 - (1 - q)^3 for q < 1], sigma = 10 / (7 pi h^2), support 2h.
+    """
     q = r / h
     sigma = 10.0 / (7.0 * math.pi) / (h * h)
     a = jnp.clip(2.0 - q, 0.0, None)

@@ -6,7 +6,7 @@ Momentum-conserving pair by pair.
 """
 from __future__ import annotations
 
-from quanta_jax.core.neighbours import PairTerms, Pairs
+from quanta_jax.core.neighbours import Pairs, PairTerms
 
 
 def pressure_acceleration(pairs: Pairs, dw, p, rho, mass):

@@ -7,7 +7,7 @@ viscous term: wall models replace a wall particle's velocity by its no-slip mirr
 """
 from __future__ import annotations
 
-from quanta_jax.core.neighbours import PairTerms, Pairs
+from quanta_jax.core.neighbours import Pairs, PairTerms
 
 
 def laminar_viscous_acceleration(pairs: Pairs, dw, h, v, rho, mass, nu):
