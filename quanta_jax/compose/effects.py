@@ -58,31 +58,30 @@ def material_values(ctx: Context, leaf):
     return leaf[ctx.state.material]
 
 
-def equation_of_state(ctx: Context, rho):
-    """Pressure from density with each material's own EOS (static choice per material)."""
+def _per_material_eos(ctx: Context, x, direction: int):
+    """Apply each material's own EOS (a static choice per material) to ``x``:
+    direction 0 maps density to pressure, 1 pressure to density."""
     P, mat = ctx.params, ctx.state.material
     args = (P.rest_density[mat], P.sound_speed[mat], P.tait_gamma[mat],
             P.background_pressure[mat])
     names = sorted(set(ctx.eos))
     if len(names) == 1:
-        return EQUATIONS_OF_STATE[names[0]][0](rho, *args)
+        return EQUATIONS_OF_STATE[names[0]][direction](x, *args)
     eos_id = jnp.array([names.index(e) for e in ctx.eos])[mat]
-    p = jnp.zeros_like(rho)
+    out = jnp.zeros_like(x)
     for k, name in enumerate(names):
-        p = jnp.where(eos_id == k, EQUATIONS_OF_STATE[name][0](rho, *args), p)
-    return p
+        out = jnp.where(eos_id == k, EQUATIONS_OF_STATE[name][direction](x, *args), out)
+    return out
+
+
+def equation_of_state(ctx: Context, rho):
+    """Pressure from density, per material."""
+    return _per_material_eos(ctx, rho, 0)
 
 
 def inverse_equation_of_state(ctx: Context, p):
-    P, mat = ctx.params, ctx.state.material
-    args = (P.rest_density[mat], P.sound_speed[mat], P.tait_gamma[mat],
-            P.background_pressure[mat])
-    names = sorted(set(ctx.eos))
-    rho = jnp.zeros_like(p)
-    for name in names:
-        sel = jnp.array([e == name for e in ctx.eos])[mat]
-        rho = jnp.where(sel, EQUATIONS_OF_STATE[name][1](p, *args), rho)
-    return rho
+    """Density from pressure, per material (wall models that extrapolate pressure)."""
+    return _per_material_eos(ctx, p, 1)
 
 
 def _pressure_fields(ctx):

@@ -43,7 +43,6 @@ class Simulation:
     n_chunks: int
     frame_chunks: dict  # chunk index (1-based, after which a frame is written) -> time
     limits: dict
-    group_slices: dict
 
     @property
     def n_steps(self) -> int:
@@ -67,10 +66,9 @@ def scene_params(scene: Scene, dtype) -> Params:
     )
 
 
-def initial_state(scene: Scene, dtype) -> tuple[ParticleState, dict]:
-    """Particles of every group, in group order, and each group's index slice."""
+def initial_state(scene: Scene, dtype) -> ParticleState:
+    """Particles of every group, in group order."""
     r, v, kind, mat, rho = [], [], [], [], []
-    slices, start = {}, 0
     for g in scene.groups:
         pts = group_positions(scene, g)
         n = len(pts)
@@ -80,8 +78,6 @@ def initial_state(scene: Scene, dtype) -> tuple[ParticleState, dict]:
         kind.append(np.full(n, int(_KINDS[g.kind]), np.int32))
         mat.append(np.full(n, m, np.int32))
         rho.append(np.full(n, scene.materials[m].density))
-        slices[g.name] = slice(start, start + n)
-        start += n
     rho = np.concatenate(rho)
     n = len(rho)
     state = ParticleState(
@@ -90,7 +86,7 @@ def initial_state(scene: Scene, dtype) -> tuple[ParticleState, dict]:
         kind=jnp.asarray(np.concatenate(kind)), material=jnp.asarray(np.concatenate(mat)),
         dv=jnp.zeros((n, 2), dtype), drho=jnp.zeros(n, dtype),
         t=jnp.asarray(0.0, dtype), step=jnp.asarray(0, jnp.int32))
-    return state, slices
+    return state
 
 
 def output_times(scene: Scene) -> list:
@@ -130,7 +126,7 @@ def prepare(scene: Scene) -> Simulation:
     validate(scene)
     num = scene.numerics
     dtype = real_dtype(num.precision)
-    state, slices = initial_state(scene, dtype)
+    state = initial_state(scene, dtype)
     params = scene_params(scene, dtype)
     domain = Domain(tuple(map(float, scene.domain.lo)), tuple(map(float, scene.domain.hi)),
                     tuple(scene.domain.periodic))
@@ -147,4 +143,4 @@ def prepare(scene: Scene) -> Simulation:
     state = init(state, nbrs, params)
     return Simulation(scene=scene, model=model, state=state, params=params, nbrs=nbrs,
                       init=init, step=step, dt=dt, chunk_steps=chunk, n_chunks=n_chunks,
-                      frame_chunks=frames, limits=limits, group_slices=slices)
+                      frame_chunks=frames, limits=limits)

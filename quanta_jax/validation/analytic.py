@@ -18,8 +18,3 @@ def poiseuille_startup(y, t, F, nu, L, terms: int = 200):
         u -= (4 * F * L**2 / (nu * np.pi**3 * k**3) * np.sin(k * np.pi * y / L)
               * np.exp(-(k**2) * np.pi**2 * nu * t / L**2))
     return u
-
-
-def hydrostatic_pressure(y, rho, g, H):
-    """p = rho g (H - y) below a free surface at height H."""
-    return rho * g * (H - np.asarray(y))
