@@ -19,3 +19,19 @@ def time_step_limits(h: float, sound_speed: float, max_speed: float, nu: float,
     if has_body_force and g > 0:
         limits["body force"] = 0.25 * math.sqrt(h / g)
     return limits
+
+
+def disc_time_step_limits(mass, inertia, k_translation, k_rotation, safety: float = 0.8):
+    """Critical step of explicit disc dynamics (PFC-style estimate; Potyondy & Cundall 2004):
+    dt = safety * min_i min(sqrt(m_i / k_i^tran), sqrt(I_i / k_i^rot)), with k^tran the sum
+    of normal (or shear, if larger) stiffnesses on disc i and k^rot the sum of bond bending
+    stiffnesses plus shear-spring levers K_s R^2.  A chain of equal springs is stable up to
+    sqrt(m / K) (2 / omega_max), which this bounds from below.  On a bonded lattice the
+    rotational limit is usually the binding one."""
+    limits = {}
+    for name, m, k in (("disc translation", mass, k_translation),
+                       ("disc rotation", inertia, k_rotation)):
+        stiff = k > 0
+        if stiff.any():
+            limits[name] = safety * float(math.sqrt(min(m[stiff] / k[stiff])))
+    return limits

@@ -34,3 +34,47 @@ class Params:
     body_force_ramp: jnp.ndarray
     av_alpha: jnp.ndarray
     av_beta: jnp.ndarray
+
+
+@pytree_dataclass
+class SolidParams:
+    """Calibratable numbers of the BPM discs, per solid material (S,) unless noted.
+
+    Linear contact (Cundall & Strack 1979; PFC 5 deformability form):
+      contact_modulus E_c [Pa], contact_stiffness_ratio k_n/k_s, friction mu,
+      normal_damping / shear_damping: critical damping ratios of the contact dashpots.
+    Parallel bond (Potyondy & Cundall 2004, their 8 parameters):
+      bond_modulus E_bar [Pa], bond_stiffness_ratio k_bar_n/k_bar_s,
+      bond_radius_multiplier lambda_bar, tensile_strength / tensile_strength_std
+      sigma_bar_c [Pa], shear_strength / shear_strength_std tau_bar_c [Pa],
+      moment_contribution beta_bar.
+    Contact bond: contact_bond_normal_strength / contact_bond_shear_strength [N].
+    Damping (scalars): local_damping alpha (Cundall), viscous_damping c [1/s]
+    (mass-proportional, force -c m v and torque -c I omega).
+    body_force: (2,) acceleration on the discs [m/s^2], body_force_ramp: () [s].
+    load_force: (N, 2) point force on each disc [N per metre of depth], load_moment: (N,)
+    point moment [N m / m]; both reach full size over point_load_ramp [s].
+    """
+
+    contact_modulus: jnp.ndarray
+    contact_stiffness_ratio: jnp.ndarray
+    friction: jnp.ndarray
+    normal_damping: jnp.ndarray
+    shear_damping: jnp.ndarray
+    bond_modulus: jnp.ndarray
+    bond_stiffness_ratio: jnp.ndarray
+    bond_radius_multiplier: jnp.ndarray
+    tensile_strength: jnp.ndarray
+    tensile_strength_std: jnp.ndarray
+    shear_strength: jnp.ndarray
+    shear_strength_std: jnp.ndarray
+    moment_contribution: jnp.ndarray
+    contact_bond_normal_strength: jnp.ndarray
+    contact_bond_shear_strength: jnp.ndarray
+    local_damping: jnp.ndarray
+    viscous_damping: jnp.ndarray
+    body_force: jnp.ndarray
+    body_force_ramp: jnp.ndarray
+    load_force: jnp.ndarray
+    load_moment: jnp.ndarray
+    point_load_ramp: jnp.ndarray

@@ -18,7 +18,7 @@ class InstabilityError(RuntimeError):
         self.particles = list(particles)
 
 
-def health(state, rest_density, domain):
+def fluid_health(state, rest_density, domain):
     """Per-particle badness: non-finite values, density variation, escape from the domain."""
     fluid = state.kind == Kind.FLUID
     finite = (jnp.all(jnp.isfinite(state.r), -1) & jnp.all(jnp.isfinite(state.v), -1)
@@ -28,16 +28,26 @@ def health(state, rest_density, domain):
     return finite, variation, escaped
 
 
-def is_healthy(state, params, domain, max_variation):
-    finite, variation, escaped = health(state, params.rest_density, domain)
-    return jnp.all(finite) & (jnp.max(variation) <= max_variation) & ~jnp.any(escaped)
+def disc_health(state, domain, max_speed):
+    """Per-disc badness: non-finite values, speed as a fraction of ``max_speed`` (the
+    speed at which a disc crosses a fifth of its radius in one step), escape."""
+    finite = (jnp.all(jnp.isfinite(state.u), -1) & jnp.all(jnp.isfinite(state.v), -1)
+              & jnp.isfinite(state.theta) & jnp.isfinite(state.omega))
+    speed = jnp.sqrt(jnp.sum(state.v**2, -1))
+    return finite, speed / max_speed, domain.outside(state.r)
 
 
-def diagnose(sim, state, nbrs, max_variation, max_steps):
+def is_healthy(sim, state):
+    finite, variation, escaped = sim.health(state)
+    return jnp.all(finite) & (jnp.max(variation) <= sim.max_variation) & ~jnp.any(escaped)
+
+
+def diagnose(sim, state, nbrs, max_steps):
     """Replay from the last good ``state`` one step at a time; describe the first bad step."""
     step = jax.jit(sim.step)
     p = sim.params
-    check = jax.jit(lambda s: health(s, p.rest_density, sim.model.domain))
+    check = jax.jit(sim.health)
+    max_variation = sim.max_variation
     prev = state
     for _ in range(max_steps):
         state, nbrs = step(state, nbrs, p)
@@ -52,15 +62,27 @@ def _describe(sim, prev, state, finite, variation, escaped, bad):
     step = int(state.step)
     score = np.where(~finite, np.inf, variation) + escaped * 1e3
     worst = np.argsort(-score)[: min(5, int(bad.sum()))]
-    speed = np.linalg.norm(np.asarray(prev.v), axis=-1)
-    vmax, cmax = float(speed.max()), float(np.max(np.asarray(sim.params.sound_speed)))
     what = []
     if (~finite).any():
         what.append(f"{int((~finite).sum())} particles with NaN/Inf")
-    if (variation > sim.scene.numerics.max_density_variation).any():
-        what.append(f"density off rest by up to {100 * np.nanmax(variation):.0f} %")
     if escaped.any():
         what.append(f"{int(escaped.sum())} particles left the domain")
+    r = np.asarray(prev.r)
+    rows = ", ".join(f"#{i} at ({r[i, 0]:.4g}, {r[i, 1]:.4g})" for i in worst)
+    if sim.family == "discs":
+        if (variation > sim.max_variation).any():
+            what.append("discs moving more than a fifth of their radius per step")
+        cause = (f"time step {sim.dt:.3g} s too large for the bond/contact stiffness "
+                 f"(limits: {', '.join(f'{k} {v:.3g} s' for k, v in sim.limits.items())}): "
+                 "lower numerics.dt_safety or numerics.dt; or a platen/impact too fast for "
+                 "the contact stiffness")
+        msg = (f"run went unstable at step {step} (t = {float(state.t):.6g} s): "
+               f"{'; '.join(what)}. Worst discs: {rows}. Likely cause: {cause}.")
+        return msg, step, worst.tolist(), prev
+    speed = np.linalg.norm(np.asarray(prev.v), axis=-1)
+    vmax, cmax = float(speed.max()), float(np.max(np.asarray(sim.params.sound_speed)))
+    if (variation > sim.max_variation).any():
+        what.append(f"density off rest by up to {100 * np.nanmax(variation):.0f} %")
     if vmax > 0.3 * cmax:
         cause = (f"flow speed {vmax:.3g} m/s reached Mach {vmax / cmax:.2f} of the sound speed "
                  f"{cmax:.3g} m/s: raise materials[].sound_speed to >= 10x the flow speed")
@@ -70,7 +92,6 @@ def _describe(sim, prev, state, finite, variation, escaped, bad):
     else:
         cause = (f"time step {sim.dt:.3g} s too large for the stiffness of the equation of state "
                  "or the forces: lower numerics.cfl or numerics.dt")
-    rows = ", ".join(f"#{i} at ({prev.r[i, 0]:.4g}, {prev.r[i, 1]:.4g})" for i in worst)
     msg = (f"run went unstable at step {step} (t = {float(state.t):.6g} s): {'; '.join(what)}. "
            f"Worst particles: {rows}. Likely cause: {cause}.")
     return msg, step, worst.tolist(), prev

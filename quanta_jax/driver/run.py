@@ -15,7 +15,6 @@ from typing import Optional
 import jax
 import numpy as np
 
-from quanta_jax.compose.step import pressure_field
 from quanta_jax.driver.guards import InstabilityError, diagnose, is_healthy
 from quanta_jax.driver.progress import Progress
 from quanta_jax.driver.simulation import Simulation, prepare
@@ -63,10 +62,26 @@ def reallocate(sim: Simulation, start_state, end_state):
     raise RuntimeError("neighbour list could not be reallocated to fit the particles")
 
 
-def _frame(pressure, sim, state, nbrs):
-    p = pressure(state, nbrs, sim.params)
-    return {"t": float(state.t), "step": int(state.step), "r": np.asarray(state.r),
-            "v": np.asarray(state.v), "rho": np.asarray(state.rho), "p": np.asarray(p)}
+def _frame(fields, sim, state, nbrs):
+    out = {k: np.asarray(v) for k, v in fields(state, nbrs, sim.params).items()}
+    return {"t": float(state.t), "step": int(state.step)} | out
+
+
+def _overflowed(nbrs) -> bool:
+    return nbrs is not None and bool(nbrs.did_buffer_overflow)
+
+
+def _settled(sim, budget, state, nbrs) -> bool:
+    """Quasi-static stop: every load at full size and kinetic / strain energy below the
+    scene's ``numerics.stop_kinetic_ratio``."""
+    sc = sim.scene
+    ratio = sc.numerics.stop_kinetic_ratio
+    if ratio is None or budget is None or float(state.t) < max(sc.load_ramp,
+                                                               sc.body_force_ramp):
+        return False
+    b = budget(state, nbrs, sim.params)
+    strain = float(b["bond_strain"] + b["contact_strain"])
+    return strain > 0 and float(b["kinetic"]) < ratio * strain
 
 
 def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
@@ -95,14 +110,14 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
     frames = []
     state, nbrs, params = sim.state, sim.nbrs, sim.params
     chunk = make_chunk(sim)
-    healthy = jax.jit(lambda s: is_healthy(s, params, sim.model.domain,
-                                           num.max_density_variation))
-    pressure = jax.jit(lambda s, n, prm: pressure_field(sim.model, s, n, prm))
-    first = _frame(pressure, sim, state, nbrs)
+    healthy = jax.jit(lambda s: is_healthy(sim, s))
+    fields = jax.jit(sim.frame_fields)
+    budget = jax.jit(sim.budget) if sim.budget is not None else None
+    first = _frame(fields, sim, state, nbrs)
     if keep_frames:
         frames.append(first)
     if writer:
-        writer.write_frame(state, first["p"])
+        writer.write_frame(first)
     reallocations, compile_time = 0, 0.0
     bar = Progress(sim.n_steps, sim.dt, enabled=progress)
     status, message = "finished", ""
@@ -110,11 +125,14 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
         for c in range(1, sim.n_chunks + 1):
             tc = time.perf_counter()
             new_state, new_nbrs = chunk(state, nbrs, params)
-            while bool(new_nbrs.did_buffer_overflow):
+            while _overflowed(new_nbrs):
                 reallocations += 1
                 if reallocations > MAX_REALLOCATIONS * sim.n_chunks:
                     raise RuntimeError("neighbour buffer keeps overflowing")
-                nbrs = reallocate(sim, state, new_state)
+                bigger = reallocate(sim, state, new_state)
+                if sim.adapt is not None:
+                    state = sim.adapt(state, nbrs, bigger)
+                nbrs = bigger
                 if log:
                     log(f"  neighbour buffer overflowed in chunk {c}: reallocated to "
                         f"{nbrs.idx.shape[1]} pairs, chunk redone")
@@ -122,7 +140,7 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
             if c == 1:
                 compile_time = time.perf_counter() - tc
             if not bool(healthy(new_state)):
-                found = diagnose(sim, state, nbrs, num.max_density_variation, sim.chunk_steps)
+                found = diagnose(sim, state, nbrs, sim.chunk_steps)
                 msg, step, worst, good = found if found else (
                     f"run went unstable in chunk {c} (steps {int(state.step)}-"
                     f"{int(new_state.step)})", None, [], state)
@@ -133,12 +151,19 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
                 raise InstabilityError(msg, step, worst)
             state, nbrs = new_state, new_nbrs
             bar.update(sim.chunk_steps, float(state.t))
-            if c in sim.frame_chunks:
-                fr = _frame(pressure, sim, state, nbrs)
+            settled = _settled(sim, budget, state, nbrs)
+            if c in sim.frame_chunks or settled:
+                fr = _frame(fields, sim, state, nbrs)
                 if keep_frames:
                     frames.append(fr)
                 if writer:
-                    writer.write_frame(state, fr["p"])
+                    writer.write_frame(fr)
+            if settled:
+                status = "settled"
+                if log:
+                    log(f"  settled at t = {float(state.t):.6g} s (kinetic / strain energy < "
+                        f"{num.stop_kinetic_ratio:g})")
+                break
     except KeyboardInterrupt:
         status, message = "interrupted", f"interrupted at t = {float(state.t):.6g} s"
         raise
@@ -147,7 +172,8 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
         wall = time.perf_counter() - t0
         run_log = {"dt": sim.dt, "steps": int(state.step), "n_particles": sim.state.n,
                    "wall_time_s": wall, "compile_time_s": compile_time,
-                   "reallocations": reallocations, "pair_capacity": int(nbrs.idx.shape[1]),
+                   "reallocations": reallocations,
+                   "pair_capacity": int(nbrs.idx.shape[1]) if nbrs is not None else 0,
                    "limits": sim.limits, "precision": num.precision,
                    "backend": jax.default_backend()}
         if writer:

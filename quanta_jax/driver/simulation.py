@@ -8,12 +8,13 @@ from fractions import Fraction
 import jax.numpy as jnp
 import numpy as np
 
-from quanta_jax.compose.step import StepModel, build_step
+from quanta_jax.compose.step import StepModel, build_step, pressure_field
 from quanta_jax.core.neighbours import neighbour_list
 from quanta_jax.core.params import Params
 from quanta_jax.core.precision import real_dtype
 from quanta_jax.core.space import Domain
 from quanta_jax.core.state import Kind, ParticleState
+from quanta_jax.driver.guards import fluid_health
 from quanta_jax.physics.sph.kernels import get_kernel
 from quanta_jax.scenes.derived import (
     cutoff,
@@ -29,12 +30,19 @@ _KINDS = {"fluid": Kind.FLUID, "wall": Kind.WALL}
 
 @dataclasses.dataclass
 class Simulation:
-    """Everything a run needs.  ``state`` already carries the initial rates."""
+    """Everything a run needs, for either particle family ('fluid' or 'discs').
+
+    ``state`` already carries the initial rates.  ``frame_fields(state, nbrs, params)``
+    gives the arrays of an output frame; ``health(state)`` per-particle (finite, variation,
+    escaped) for the guards, with ``variation`` compared against ``max_variation``;
+    ``budget(state, nbrs, params)`` (discs) the energy budget; ``adapt`` moves per-pair
+    history into a reallocated neighbour list.
+    """
 
     scene: Scene
-    model: StepModel
-    state: ParticleState
-    params: Params
+    model: object
+    state: object
+    params: object
     nbrs: object
     init: object
     step: object
@@ -43,6 +51,12 @@ class Simulation:
     n_chunks: int
     frame_chunks: dict  # chunk index (1-based, after which a frame is written) -> time
     limits: dict
+    family: str = "fluid"
+    frame_fields: object = None
+    health: object = None
+    max_variation: float = math.inf
+    budget: object = None
+    adapt: object = None  # adapt(state, old_nbrs, new_nbrs) after a reallocation
 
     @property
     def n_steps(self) -> int:
@@ -124,6 +138,10 @@ def schedule(times: list, dt_max: float, max_chunk: int):
 def prepare(scene: Scene) -> Simulation:
     """Validate ``scene`` and build its initial state, parameters, step and schedule."""
     validate(scene)
+    if scene.has_discs:
+        from quanta_jax.driver.disc_simulation import prepare_discs
+
+        return prepare_discs(scene)
     num = scene.numerics
     dtype = real_dtype(num.precision)
     state = initial_state(scene, dtype)
@@ -141,6 +159,14 @@ def prepare(scene: Scene) -> Simulation:
     init, step = build_step(model)
     nbrs = nfns.allocate(state.r)
     state = init(state, nbrs, params)
+    rest = params.rest_density
+
+    def frame_fields(s, n, prm):
+        return {"r": s.r, "v": s.v, "rho": s.rho, "p": pressure_field(model, s, n, prm)}
+
     return Simulation(scene=scene, model=model, state=state, params=params, nbrs=nbrs,
                       init=init, step=step, dt=dt, chunk_steps=chunk, n_chunks=n_chunks,
-                      frame_chunks=frames, limits=limits)
+                      frame_chunks=frames, limits=limits, family="fluid",
+                      frame_fields=frame_fields,
+                      health=lambda s: fluid_health(s, rest, domain),
+                      max_variation=num.max_density_variation)

@@ -6,7 +6,8 @@ Layout (all numpy-readable with h5py)::
     /scene           attrs: toml (the scene as TOML text), and each numerics field
     /params/<leaf>   the parameter pytree
     /particles/      kind, material, mass, id (constant over the run)
-    /frames/NNNNNN/  r, v, rho, p; attrs t, step
+    /frames/NNNNNN/  r, v and the family's fields (fluid: rho, p; discs: u, theta, omega,
+                     force, torque, stress, bond state); attrs t, step, energy terms
     /last_good/      the last state known to be good, written when a run goes unstable
     /log             attrs: dt, steps, wall_time_s, compile_time_s, reallocations, limits
 
@@ -21,6 +22,7 @@ from pathlib import Path
 from typing import Optional
 
 import h5py
+import jax
 import numpy as np
 
 from quanta_jax.io.xdmf import write_xdmf
@@ -62,26 +64,37 @@ class RunWriter:
         self.prec = 8 if _np(state.r).dtype == np.float64 else 4
         self.f.flush()
 
-    def write_frame(self, state, p):
+    def write_frame(self, frame: dict):
+        """``frame``: t, step, and arrays; scalars become attributes."""
         i = len(self.frames)
         g = self.f["frames"].create_group(f"{i:06d}")
-        t = float(state.t)
-        g.attrs["t"] = t
-        g.attrs["step"] = int(state.step)
-        for name, val in (("r", state.r), ("v", state.v), ("rho", state.rho), ("p", p)):
-            g.create_dataset(name, data=_np(val))
+        t = float(frame["t"])
+        for name, val in frame.items():
+            val = _np(val)
+            if val.ndim == 0:
+                g.attrs[name] = val
+            else:
+                g.create_dataset(name, data=val)
         self.frames.append((i, t))
         self.f.flush()
-        write_xdmf(self.path, self.frames, self.n, self.prec)
+        write_xdmf(self.path, self.frames, self.n, self.prec, self.node_fields(g))
+
+    def node_fields(self, g) -> dict:
+        """Per-particle datasets of a frame (first axis N): name -> trailing shape."""
+        return {k: g[k].shape[1:] for k in g if k != "r" and g[k].shape[:1] == (self.n,)
+                and not k.startswith(("bond_", "contact_"))}
 
     def write_last_good(self, state):
+        """Every array of the state pytree, so a run can be inspected or restarted."""
         if "last_good" in self.f:
             del self.f["last_good"]
         g = self.f.create_group("last_good")
         g.attrs["t"] = float(state.t)
         g.attrs["step"] = int(state.step)
-        for name in ("r", "v", "rho", "dv", "drho"):
-            g.create_dataset(name, data=_np(getattr(state, name)))
+        for path, leaf in jax.tree_util.tree_flatten_with_path(state)[0]:
+            name = "/".join(str(getattr(k, "name", k)) for k in path)
+            if name not in ("t", "step"):
+                g.create_dataset(name, data=_np(leaf))
         self.f.flush()
 
     def finish(self, status: str, log: dict, message: str = ""):
@@ -106,8 +119,10 @@ class RunData:
     step: np.ndarray  # (F,)
     r: np.ndarray  # (F, N, 2)
     v: np.ndarray
-    rho: np.ndarray  # (F, N)
-    p: np.ndarray
+    rho: Optional[np.ndarray]  # (F, N), fluid runs
+    p: Optional[np.ndarray]
+    fields: dict  # every frame dataset of equal shape across frames, stacked (F, ...)
+    attrs: dict  # per-frame scalar attributes, stacked (F,)
     kind: np.ndarray  # (N,)
     material: np.ndarray
     mass: np.ndarray
@@ -131,7 +146,14 @@ def load(path) -> RunData:
     with h5py.File(path, "r") as f:
         keys = sorted(f["frames"].keys())
         fr = [f["frames"][k] for k in keys]
-        stack = lambda name: np.stack([g[name][()] for g in fr]) if fr else np.empty(0)  # noqa
+        fields, attrs = {}, {}
+        if fr:
+            for name in fr[0]:
+                arrs = [g[name][()] for g in fr if name in g]
+                if len(arrs) == len(fr) and len({a.shape for a in arrs}) == 1:
+                    fields[name] = np.stack(arrs)
+            for name in fr[0].attrs:
+                attrs[name] = np.array([g.attrs[name] for g in fr])
         log = {}
         for k, v in f["log"].attrs.items() if "log" in f else []:
             if isinstance(v, str) and v[:1] in "[{":
@@ -145,7 +167,8 @@ def load(path) -> RunData:
             path=Path(path), scene_toml=f["scene"].attrs["toml"],
             status=f.attrs["status"], message=f.attrs.get("message", ""),
             t=np.array([g.attrs["t"] for g in fr]), step=np.array([g.attrs["step"] for g in fr]),
-            r=stack("r"), v=stack("v"), rho=stack("rho"), p=stack("p"),
+            r=fields.get("r"), v=fields.get("v"), rho=fields.get("rho"), p=fields.get("p"),
+            fields=fields, attrs=attrs,
             kind=f["particles/kind"][()], material=f["particles/material"][()],
             mass=f["particles/mass"][()],
             params={k: f["params"][k][()] for k in f["params"]}, log=log, last_good=lg)

@@ -17,22 +17,24 @@ _ATTR = """        <Attribute Name="{name}" AttributeType="{kind}" Center="Node"
 """
 
 
-def write_xdmf(h5_path, frames: list, n: int, prec: int) -> Path:
-    """``frames``: list of (index, time).  Writes ``<run>.xdmf`` next to ``h5_path``."""
+_NAMES = {"v": "velocity", "rho": "density", "p": "pressure"}
+_KINDS = {(): "Scalar", (2,): "Vector", (3,): "Vector", (4,): "Tensor", (2, 2): "Tensor"}
+
+
+def write_xdmf(h5_path, frames: list, n: int, prec: int, fields: dict) -> Path:
+    """``frames``: list of (index, time); ``fields``: per-particle frame datasets (name ->
+    trailing shape).  Writes ``<run>.xdmf`` next to ``h5_path``."""
     h5_path = Path(h5_path)
     name = h5_path.name
     grids = []
     for i, t in frames:
-        attrs = "".join([
-            _ATTR.format(name="velocity", kind="Vector", dims=f"{n} 2", nt="Float", prec=prec,
-                         src=f"{name}:/frames/{i:06d}/v"),
-            _ATTR.format(name="density", kind="Scalar", dims=n, nt="Float", prec=prec,
-                         src=f"{name}:/frames/{i:06d}/rho"),
-            _ATTR.format(name="pressure", kind="Scalar", dims=n, nt="Float", prec=prec,
-                         src=f"{name}:/frames/{i:06d}/p"),
-            _ATTR.format(name="kind", kind="Scalar", dims=n, nt="Int", prec=4,
-                         src=f"{name}:/particles/kind"),
-        ])
+        attrs = "".join(
+            _ATTR.format(name=_NAMES.get(k, k), kind=_KINDS.get(tuple(shape), "Matrix"),
+                         dims=" ".join(map(str, (n, *shape))), nt="Float", prec=prec,
+                         src=f"{name}:/frames/{i:06d}/{k}")
+            for k, shape in fields.items())
+        attrs += _ATTR.format(name="kind", kind="Scalar", dims=n, nt="Int", prec=4,
+                              src=f"{name}:/particles/kind")
         grids.append(_FRAME.format(i=i, t=t, n=n, prec=prec, h5=name, attrs=attrs))
     text = ('<?xml version="1.0" ?>\n<Xdmf Version="3.0">\n  <Domain>\n'
             '    <Grid Name="run" GridType="Collection" CollectionType="Temporal">\n'

@@ -30,3 +30,22 @@ def wall_frame(lo, hi, dx, layers: int, sides) -> np.ndarray:
     inside = ((pts[:, 0] > lo[0]) & (pts[:, 0] < hi[0])
               & (pts[:, 1] > lo[1]) & (pts[:, 1] < hi[1]))
     return pts[~inside]
+
+
+def square_packing(lo, hi, radius: float) -> np.ndarray:
+    """Touching discs of ``radius`` on a square lattice filling [lo, hi] (x fastest)."""
+    return lattice_box(lo, hi, 2.0 * radius)
+
+
+def hex_packing(lo, hi, radius: float) -> np.ndarray:
+    """Touching discs on a hexagonal lattice (rows 2R apart in x, sqrt(3) R in y, every
+    other row shifted by R) whose discs lie inside [lo, hi]."""
+    d, dy = 2.0 * radius, np.sqrt(3.0) * radius
+    ny = int(np.floor((hi[1] - lo[1] - d) / dy + 1e-9)) + 1
+    rows = []
+    for k in range(ny):
+        x0 = lo[0] + radius + (radius if k % 2 else 0.0)
+        nx = int(np.floor((hi[0] - radius - x0) / d + 1e-9)) + 1
+        x = x0 + d * np.arange(nx)
+        rows.append(np.stack([x, np.full(nx, lo[1] + radius + k * dy)], 1))
+    return np.concatenate(rows) if rows else np.zeros((0, 2))

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import math
 from pathlib import Path
 from typing import Optional
 
@@ -60,6 +61,84 @@ class Group:
 
 
 @dataclasses.dataclass(frozen=True)
+class Solid:
+    """A BPM solid material (Potyondy & Cundall 2004 micro-parameters; SI units).
+
+    Contact: ``contact_modulus`` E_c [Pa], ``contact_stiffness_ratio`` k_n/k_s,
+    ``friction`` mu, ``normal_damping``/``shear_damping`` dashpot critical-damping ratios.
+    Parallel bond: ``bond_modulus`` E_bar [Pa], ``bond_stiffness_ratio`` k_bar_n/k_bar_s,
+    ``bond_radius_multiplier`` lambda_bar, ``tensile_strength`` (+ ``_std``) sigma_bar_c
+    [Pa], ``shear_strength`` (+ ``_std``) tau_bar_c [Pa], ``moment_contribution`` beta_bar.
+    Contact bond: ``contact_bond_normal_strength``/``contact_bond_shear_strength`` [N].
+    """
+
+    name: str
+    density: float
+    contact_modulus: float = 0.0
+    contact_stiffness_ratio: float = 1.0
+    friction: float = 0.0
+    normal_damping: float = 0.0
+    shear_damping: float = 0.0
+    bond_modulus: float = 0.0
+    bond_stiffness_ratio: float = 1.0
+    bond_radius_multiplier: float = 1.0
+    tensile_strength: float = math.inf
+    tensile_strength_std: float = 0.0
+    shear_strength: float = math.inf
+    shear_strength_std: float = 0.0
+    moment_contribution: float = 1.0
+    contact_bond_normal_strength: float = math.inf
+    contact_bond_shear_strength: float = math.inf
+
+
+@dataclasses.dataclass(frozen=True)
+class DiscGroup:
+    """Rigid discs of one solid material.
+
+    Placement, one of: ``packing`` ('square' or 'hex') filling ``box`` with discs of
+    ``radius``; explicit ``positions`` [[x, y], ...] with ``radii``; or a specimen ``file``
+    (HDF5 with datasets ``positions`` and ``radii``, as written by material genesis).
+    ``kind``: 'free' (integrated), 'fixed' (never moves) or 'prescribed' (moves at
+    ``velocity``/``spin`` throughout, e.g. a platen).  ``velocity``/``spin`` are the initial
+    values of free discs.
+    """
+
+    name: str
+    material: str
+    kind: str = "free"
+    packing: Optional[str] = None
+    box: Optional[tuple] = None
+    radius: Optional[float] = None
+    positions: Optional[tuple] = None
+    radii: Optional[tuple] = None
+    file: Optional[str] = None
+    velocity: tuple = (0.0, 0.0)
+    spin: float = 0.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Bonding:
+    """Which touching discs are bonded at t = 0: pairs from ``groups`` (all disc groups if
+    omitted) whose gap is at most ``gap`` times the smaller radius."""
+
+    groups: Optional[tuple] = None
+    gap: float = 1e-6
+
+
+@dataclasses.dataclass(frozen=True)
+class PointLoad:
+    """A force [N per metre of depth] and moment on the discs of ``group`` inside
+    ``region`` [[x0, y0], [x1, y1]] (all of the group if omitted), shared equally; it
+    reaches full size over the scene's ``load_ramp``."""
+
+    name: str
+    group: str
+    force: tuple = (0.0, 0.0)
+    moment: float = 0.0
+    region: Optional[tuple] = None
+
+
+@dataclasses.dataclass(frozen=True)
 class Numerics:
     """Discretisation and run control.
 
@@ -68,10 +147,14 @@ class Numerics:
     ``output_every`` [s] or at the listed ``output_times``; precision 'float32'/'float64';
     skin: neighbour-list skin in units of h; capacity_multiplier: spare room in the pair
     buffer; max_density_variation: |rho/rho0 - 1| above which a run is stopped as unstable.
+    Discs: dt_safety multiplies the critical disc time step; contact_skin is the contact
+    neighbour-list skin in units of the mean radius; stop_kinetic_ratio ends a quasi-static
+    run once all loads are at full size and kinetic / strain energy falls below it.
+    dx is needed only by fluid scenes.
     """
 
-    dx: float
     t_end: float
+    dx: Optional[float] = None
     output_every: Optional[float] = None
     output_times: Optional[tuple] = None
     kernel: str = "cubic_spline"
@@ -83,6 +166,9 @@ class Numerics:
     capacity_multiplier: float = 1.25
     max_chunk_steps: int = 1000
     max_density_variation: float = 0.3
+    dt_safety: float = 0.8
+    contact_skin: float = 0.5
+    stop_kinetic_ratio: Optional[float] = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,14 +177,24 @@ class Scene:
 
     name: str
     domain: SceneDomain
-    materials: tuple
-    groups: tuple
     effects: tuple
     numerics: Numerics
+    materials: tuple = ()
+    groups: tuple = ()
+    solids: tuple = ()
+    discs: tuple = ()
+    bonding: Bonding = Bonding()
+    loads: tuple = ()
     description: str = ""
     body_force: tuple = (0.0, 0.0)
     body_force_ramp: float = 0.0
     artificial_viscosity: tuple = (0.0, 0.0)  # (alpha, beta), with the effect of that name
+    thickness: float = 1.0  # out-of-plane thickness of discs [m]
+    local_damping: float = 0.0  # alpha, with the effect 'local_damping'
+    viscous_damping: float = 0.0  # c [1/s], with the effect 'viscous_damping'
+    load_ramp: float = 0.0  # ramp time of point loads [s]
+    bond_radius_rule: str = "quanta"  # 'quanta' or 'pfc' (physics.bpm.parallel_bond)
+    seed: int = 0  # random draws (bond strengths)
 
     def replace(self, **changes) -> "Scene":
         return dataclasses.replace(self, **changes)
@@ -108,6 +204,17 @@ class Scene:
 
     def material_index(self, name: str) -> int:
         return [m.name for m in self.materials].index(name)
+
+    def solid_index(self, name: str) -> int:
+        return [m.name for m in self.solids].index(name)
+
+    @property
+    def has_fluid(self) -> bool:
+        return bool(self.groups)
+
+    @property
+    def has_discs(self) -> bool:
+        return bool(self.discs)
 
     # -- TOML ------------------------------------------------------------------------
     def to_dict(self) -> dict:
@@ -133,8 +240,9 @@ class Scene:
         return cls.from_toml(Path(path).read_text())
 
 
-_NESTED = {"domain": SceneDomain, "numerics": Numerics}
-_LISTS = {"materials": Material, "groups": Group}
+_NESTED = {"domain": SceneDomain, "numerics": Numerics, "bonding": Bonding}
+_LISTS = {"materials": Material, "groups": Group, "solids": Solid, "discs": DiscGroup,
+          "loads": PointLoad}
 
 
 def _strip_none(x):

@@ -2,11 +2,11 @@
 and the fix.  All problems are reported at once."""
 from __future__ import annotations
 
-import difflib
 import math
 
 import numpy as np
 
+from quanta_jax.compose.disc_effects import DISC_EFFECTS
 from quanta_jax.compose.effects import EFFECTS
 from quanta_jax.core.precision import PRECISIONS
 from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE
@@ -18,7 +18,9 @@ from quanta_jax.scenes.derived import (
     wall_layers_needed,
 )
 from quanta_jax.scenes.geometry import SIDES
+from quanta_jax.scenes.field_checks import _did_you_mean, _is_box, _is_pair
 from quanta_jax.scenes.model import Scene
+from quanta_jax.scenes.validate_solid import validate_solid
 
 
 class SceneError(ValueError):
@@ -32,20 +34,6 @@ class SceneError(ValueError):
         super().__init__("\n".join(lines))
 
 
-def _did_you_mean(word, options):
-    close = difflib.get_close_matches(str(word), list(options), n=1)
-    return f" Did you mean '{close[0]}'?" if close else ""
-
-
-def _is_pair(x):
-    return isinstance(x, tuple) and len(x) == 2 and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) for v in x)
-
-
-def _is_box(b):
-    return isinstance(b, tuple) and len(b) == 2 and all(_is_pair(c) for c in b)
-
-
 def _multiple(length, dx):
     n = length / dx
     return abs(n - round(n)) < 1e-6 * max(1.0, n)
@@ -55,18 +43,19 @@ def validate(scene: Scene) -> None:
     """Raise :class:`SceneError` listing every problem with ``scene``; return None if valid."""
     P = []
     add = lambda field, msg: P.append((field, msg))  # noqa: E731
-    num = scene.numerics
+    _validate_run_control(scene.numerics, add)
+    if scene.has_discs and scene.has_fluid:
+        add("discs", "a scene with both fluid groups and discs needs BPM-SPH coupling, which "
+            "is not available yet: run the solid and the fluid as separate scenes.")
+    elif scene.has_discs:
+        validate_solid(scene, add)
+    else:
+        _validate_fluid(scene, add, P)
+    if P:
+        raise SceneError(scene.name, P)
 
-    # numerics first: geometry checks need dx
-    dx_ok = isinstance(num.dx, (int, float)) and num.dx > 0
-    if not dx_ok:
-        add("numerics.dx", f"particle spacing must be a positive length in metres, got {num.dx!r}.")
-    if num.kernel not in KERNELS:
-        add("numerics.kernel", f"unknown kernel {num.kernel!r}.{_did_you_mean(num.kernel, KERNELS)}"
-            f" Known kernels: {', '.join(KERNELS)}.")
-    if not (0.9 <= num.h_over_dx <= 2.5):
-        add("numerics.h_over_dx", f"= {num.h_over_dx} is outside [0.9, 2.5]; 1.3 is usual for "
-            "the cubic spline.")
+
+def _validate_run_control(num, add) -> None:
     if not num.t_end > 0:
         add("numerics.t_end", f"end time must be > 0 s, got {num.t_end}.")
     if (num.output_every is None) == (num.output_times is None):
@@ -80,6 +69,21 @@ def validate(scene: Scene) -> None:
                 f" got {ts}.")
     if num.precision not in PRECISIONS:
         add("numerics.precision", f"must be one of {PRECISIONS}, got {num.precision!r}.")
+
+
+def _validate_fluid(scene: Scene, add, P) -> None:
+    num = scene.numerics
+
+    # numerics first: geometry checks need dx
+    dx_ok = isinstance(num.dx, (int, float)) and num.dx > 0
+    if not dx_ok:
+        add("numerics.dx", f"particle spacing must be a positive length in metres, got {num.dx!r}.")
+    if num.kernel not in KERNELS:
+        add("numerics.kernel", f"unknown kernel {num.kernel!r}.{_did_you_mean(num.kernel, KERNELS)}"
+            f" Known kernels: {', '.join(KERNELS)}.")
+    if not (0.9 <= num.h_over_dx <= 2.5):
+        add("numerics.h_over_dx", f"= {num.h_over_dx} is outside [0.9, 2.5]; 1.3 is usual for "
+            "the cubic spline.")
     if not (0 < num.cfl <= 1.0):
         add("numerics.cfl", f"= {num.cfl} must lie in (0, 1]; 0.25 is the usual acoustic limit.")
     if num.skin < 0:
@@ -125,7 +129,9 @@ def validate(scene: Scene) -> None:
     # effects
     seen = set()
     for i, e in enumerate(scene.effects):
-        if e not in EFFECTS:
+        if e in DISC_EFFECTS and e not in EFFECTS:
+            add(f"effects[{i}]", f"{e!r} acts on discs, but the scene has no [[discs]].")
+        elif e not in EFFECTS:
             add(f"effects[{i}]", f"{e!r} is not a known effect.{_did_you_mean(e, EFFECTS)} "
                 f"Known effects: {', '.join(EFFECTS)}.")
         elif e in seen:
@@ -158,7 +164,8 @@ def validate(scene: Scene) -> None:
     # groups
     gnames = [g.name for g in scene.groups]
     if not scene.groups:
-        add("groups", "a scene needs at least one particle group ([[groups]]).")
+        add("groups", "a scene needs at least one particle group ([[groups]] of fluid/wall "
+            "particles or [[discs]]).")
     if len(set(gnames)) != len(gnames):
         add("groups", f"group names must be unique, got {gnames}.")
     wall_models = [e for e in scene.effects if e in EFFECTS and EFFECTS[e].wall_model]
@@ -261,5 +268,3 @@ def validate(scene: Scene) -> None:
                     f"({which}): lower dt, or omit it to use the automatic step.")
         if not math.isfinite(dt_max):
             add("numerics", "could not determine a stable time step.")
-    if P:
-        raise SceneError(scene.name, P)

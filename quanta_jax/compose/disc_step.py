@@ -1,0 +1,322 @@
+"""The solid step: the scene's BPM effects -> one force evaluation -> velocity Verlet.
+
+Only this module knows which solid effects a scene has.  Each runs under
+``jax.named_scope(name)``.  Bond and contact laws are pure functions in
+``quanta_jax.physics.bpm``; this module gathers their inputs, adds their per-pair terms and
+scatters forces and torques once.
+
+Velocity Verlet (kick-drift-kick) for discs with rotation:
+
+    v^{n+1/2} = v^n + dt/2 F^n / m,      omega^{n+1/2} = omega^n + dt/2 T^n / I
+    u^{n+1}   = u^n + dt v^{n+1/2},      theta^{n+1} = theta^n + dt omega^{n+1/2}
+    F^{n+1}, T^{n+1} from (u, theta)^{n+1}, and (v, omega)^{n+1/2} for incremental shear,
+              dashpots and damping
+    v^{n+1}   = v^{n+1/2} + dt/2 F^{n+1} / m
+
+Fixed discs never move; prescribed discs keep their velocity and spin; both record the
+force the others exert on them (a platen's load).
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import Optional
+
+import jax
+import jax.numpy as jnp
+from jax import lax
+from jax.ops import segment_sum
+
+from quanta_jax.core.discs import DiscKind
+from quanta_jax.core.neighbours import NeighbourFns
+from quanta_jax.core.space import Domain
+from quanta_jax.physics.body_force import ramped_body_force
+from quanta_jax.physics.bpm import breakage as brk
+from quanta_jax.physics.bpm.damping import local_damping, viscous_damping
+from quanta_jax.physics.bpm.linear_contact import contact_stiffness, linear_contact_forces
+from quanta_jax.physics.bpm.loads import load_ramp
+from quanta_jax.physics.bpm.parallel_bond import (
+    bond_deformation,
+    bond_radii,
+    parallel_bond_forces,
+    parallel_bond_stiffness,
+    parallel_bond_stresses,
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class DiscModel:
+    """Static description of the solid step."""
+
+    domain: Domain
+    dt: float
+    effects: tuple
+    thickness: float
+    radius_rule: str  # 'quanta' or 'pfc', see physics.bpm.parallel_bond.bond_radii
+    neighbours: Optional[NeighbourFns]  # None when the scene has no contacts
+
+    def has(self, name: str) -> bool:
+        return name in self.effects
+
+    @property
+    def bond_effect(self):
+        return next((e for e in ("parallel_bonds", "contact_bonds") if e in self.effects), None)
+
+
+@dataclasses.dataclass
+class Evaluation:
+    """One force evaluation (trace-time container)."""
+
+    force: jnp.ndarray  # (N, 2) total incl. damping
+    torque: jnp.ndarray
+    bonds: object
+    contacts: object
+    losses: dict  # per-step losses (friction, dashpot, breakage) and damping force
+    strain: dict  # strain energy now, by source
+    pair_stress: jnp.ndarray  # (N, 2, 2) sum of (x_c - x_i) (x) f_c over contacts and bonds
+    bond_loads: Optional[tuple]  # (F_n, F_s, M) per bond
+    contact_force: Optional[jnp.ndarray]  # (P, 2) force on i per neighbour slot
+
+
+def _gather(model: DiscModel, state, i, j):
+    """Pair quantities for index arrays i, j (padding index N maps to disc 0, masked later)."""
+    n = state.n
+    ii, jj = jnp.minimum(i, n - 1), jnp.minimum(j, n - 1)
+    d = model.domain.displacement(state.r0[jj] - state.r0[ii] + (state.u[jj] - state.u[ii]),
+                                  jnp.zeros(2, state.u.dtype))
+    return ii, jj, d
+
+
+def _scatter(n, i, j, to_i, to_j):
+    return segment_sum(jnp.concatenate([to_i, to_j]), jnp.concatenate([i, j]), num_segments=n)
+
+
+def _dyad(a, b):
+    return a[..., :, None] * b[..., None, :]
+
+
+def _bond_terms(model: DiscModel, state, params):
+    b = state.bonds
+    P = params
+    ri, rj = state.radius[b.i], state.radius[b.j]
+    m = b.material
+    du = state.u[b.j] - state.u[b.i]
+    deform = bond_deformation(b.d0, du, ri, rj, state.theta[b.i], state.theta[b.j])
+    if model.bond_effect == "parallel_bonds":
+        r_stiff, r_strength = bond_radii(ri, rj, P.bond_radius_multiplier[m], model.radius_rule)
+        stiff = parallel_bond_stiffness(P.bond_modulus[m], P.bond_stiffness_ratio[m], ri, rj,
+                                        r_stiff, model.thickness)
+        force_i, ti, tj, loads, energy = parallel_bond_forces(stiff, deform, ri, rj)
+        sigma, tau = parallel_bond_stresses(loads, r_strength, P.moment_contribution[m],
+                                            model.thickness)
+        t_str = brk.bond_strengths(P.tensile_strength[m], P.tensile_strength_std[m], b.z_tension)
+        s_str = brk.bond_strengths(P.shear_strength[m], P.shear_strength_std[m], b.z_shear)
+    else:  # contact bond: the contact springs, carrying tension, no moment
+        kn, ks = contact_stiffness(P.contact_modulus[m], P.contact_stiffness_ratio[m], ri, rj,
+                                   model.thickness)
+        force_i, ti, tj, loads, energy = parallel_bond_forces((kn, ks, 0.0 * kn), deform, ri, rj)
+        sigma, tau = loads[0], jnp.abs(loads[1])  # forces [N], strengths in N
+        t_str = P.contact_bond_normal_strength[m] + 0.0 * b.z_tension
+        s_str = P.contact_bond_shear_strength[m] + 0.0 * b.z_shear
+    intact, mode = brk.breakage(sigma, tau, t_str, s_str, b.intact)
+    keep = intact.astype(force_i.dtype)
+    breaking = b.intact & ~intact
+    new_bonds = b.replace(intact=intact,
+                          broken_mode=jnp.where(breaking, mode, b.broken_mode),
+                          broken_step=jnp.where(breaking, state.step, b.broken_step))
+    force_i = force_i * keep[:, None]
+    ti, tj = ti * keep, tj * keep
+    n = deform[3]
+    stress_i = _dyad(ri[:, None] * n, force_i)
+    stress_j = _dyad(rj[:, None] * n, force_i)  # (-R_j n) (x) (-f_i)
+    loads = tuple(x * keep for x in loads)
+    terms = (jnp.concatenate([force_i, ti[:, None], stress_i.reshape(-1, 4)], 1),
+             jnp.concatenate([-force_i, tj[:, None], stress_j.reshape(-1, 4)], 1))
+    return (terms, new_bonds, jnp.sum(energy * keep), jnp.sum(energy * breaking), loads)
+
+
+def bonded_slots(bonds, slot_key, n):
+    """Which neighbour slots hold a pair joined by an intact bond (bonds sorted by key)."""
+    bkey = bonds.i * n + bonds.j
+    pos = jnp.clip(jnp.searchsorted(bkey, slot_key), 0, bkey.shape[0] - 1)
+    return (bkey[pos] == slot_key) & bonds.intact[pos]
+
+
+def _contact_terms(model: DiscModel, state, nbrs, params, v, omega):
+    P, n = params, state.n
+    i, j = nbrs.idx[0], nbrs.idx[1]
+    valid = i < n
+    ii, jj, d = _gather(model, state, i, j)
+    d = jnp.where(valid[:, None], d, jnp.ones_like(d))  # padding: far apart, no NaN
+    ri, rj = state.radius[ii], state.radius[jj]
+    mi = state.material[ii]
+    stiff = contact_stiffness(P.contact_modulus[mi], P.contact_stiffness_ratio[mi], ri, rj,
+                              model.thickness)
+    dashpot = None
+    if model.has("contact_dashpots"):
+        with jax.named_scope("contact_dashpots"):
+            m_i, m_j = state.mass[ii], state.mass[jj]
+            free_i, free_j = state.kind[ii] == DiscKind.FREE, state.kind[jj] == DiscKind.FREE
+            # a fixed or prescribed partner acts as infinitely heavy
+            m_eff = jnp.where(free_i & free_j, m_i * m_j / (m_i + m_j),
+                              jnp.where(free_i, m_i, m_j))
+            dashpot = (2.0 * P.normal_damping[mi] * jnp.sqrt(m_eff * stiff[0]),
+                       2.0 * P.shear_damping[mi] * jnp.sqrt(m_eff * stiff[1]))
+    v_rel = v[jj] - v[ii]
+    spin = omega[ii] * ri + omega[jj] * rj
+    force_i, ti, tj, fs, touching, (strain, fric, power) = linear_contact_forces(
+        d, v_rel, spin, ri, rj, state.contacts.shear_force, stiff, P.friction[mi],
+        jnp.asarray(model.dt, d.dtype), dashpot)
+    active = valid & touching
+    if model.has("contact_bonds"):
+        # a contact-bonded pair is held by its bond's springs instead
+        active = active & ~bonded_slots(state.bonds, state.contacts.key, n)
+    act = active.astype(d.dtype)
+    force_i, ti, tj = force_i * act[:, None], ti * act, tj * act
+    nrm = d / jnp.sqrt(jnp.sum(d * d, -1))[:, None]
+    stress_i = _dyad(ri[:, None] * nrm, force_i)
+    stress_j = _dyad(rj[:, None] * nrm, force_i)
+    terms = (jnp.concatenate([force_i, ti[:, None], stress_i.reshape(-1, 4)], 1),
+             jnp.concatenate([-force_i, tj[:, None], stress_j.reshape(-1, 4)], 1))
+    contacts = state.contacts.replace(shear_force=fs * act)
+    dt = model.dt
+    return (terms, contacts, jnp.sum(strain * act), jnp.sum(fric * valid),
+            jnp.sum(power * act) * dt, force_i)
+
+
+def evaluate_forces(model: DiscModel, state, nbrs, params, v, omega) -> Evaluation:
+    """Forces and torques on every disc at ``state``'s configuration, with the velocities
+    ``v``, ``omega`` (the half-step ones inside a step) for rate-dependent terms."""
+    n, dtype = state.n, state.u.dtype
+    sp = params
+    zero = jnp.zeros((), dtype)
+    total = jnp.zeros((n, 7), dtype)  # fx, fy, torque, stress (4)
+    losses = {"friction": zero, "dashpot": zero, "breakage": zero}
+    strain = {"bond": zero, "contact": zero}
+    bonds, contacts, bond_loads, contact_force = state.bonds, state.contacts, None, None
+    if model.bond_effect is not None:
+        with jax.named_scope(model.bond_effect):
+            (ti, tj), bonds, u_bond, released, bond_loads = _bond_terms(model, state, sp)
+            total = total + _scatter(n, state.bonds.i, state.bonds.j, ti, tj)
+            strain["bond"], losses["breakage"] = u_bond, released
+    if model.has("linear_contact"):
+        with jax.named_scope("linear_contact"):
+            (ti, tj), contacts, u_c, fric, dash, contact_force = _contact_terms(
+                model, state, nbrs, sp, v, omega)
+            # padding slots carry index n: segment_sum drops them
+            total = total + _scatter(n, nbrs.idx[0], nbrs.idx[1], ti, tj)
+            strain["contact"], losses["friction"], losses["dashpot"] = u_c, fric, dash
+    force, torque = total[:, :2], total[:, 2]
+    pair_stress = total[:, 3:].reshape(n, 2, 2)
+    if model.has("point_loads"):
+        with jax.named_scope("point_loads"):
+            s = load_ramp(state.t, sp.point_load_ramp)
+            force = force + s * sp.load_force
+            torque = torque + s * sp.load_moment
+    if model.has("body_force"):
+        with jax.named_scope("body_force"):
+            g = ramped_body_force(sp.body_force, state.t, sp.body_force_ramp)
+            force = force + state.mass[:, None] * g.astype(dtype)
+    damp_f, damp_t = jnp.zeros_like(force), jnp.zeros_like(torque)
+    if model.has("local_damping"):
+        with jax.named_scope("local_damping"):
+            damp_f = damp_f + local_damping(force, v, sp.local_damping)
+            damp_t = damp_t + local_damping(torque, omega, sp.local_damping)
+    if model.has("viscous_damping"):
+        with jax.named_scope("viscous_damping"):
+            damp_f = damp_f + viscous_damping(state.mass, v, sp.viscous_damping)
+            damp_t = damp_t + viscous_damping(state.inertia, omega, sp.viscous_damping)
+    free = state.kind == DiscKind.FREE
+    losses["damping_power"] = -jnp.sum(jnp.where(free[:, None], damp_f * v, 0.0)) \
+        - jnp.sum(jnp.where(free, damp_t * omega, 0.0))
+    return Evaluation(force=force + damp_f, torque=torque + damp_t, bonds=bonds,
+                      contacts=contacts, losses=losses, strain=strain, pair_stress=pair_stress,
+                      bond_loads=bond_loads, contact_force=contact_force)
+
+
+def carry_contact_history(contacts, old_idx, new_idx, n):
+    """Shear-force history follows its pair into a rebuilt neighbour list."""
+    new_key = new_idx[0] * n + new_idx[1]
+    order = jnp.argsort(contacts.key)
+    skey, sforce = contacts.key[order], contacts.shear_force[order]
+    pos = jnp.clip(jnp.searchsorted(skey, new_key), 0, skey.shape[0] - 1)
+    found = (skey[pos] == new_key) & (new_idx[0] < n)
+    return contacts.replace(shear_force=jnp.where(found, sforce[pos], 0.0), key=new_key)
+
+
+def external_power(model: DiscModel, state, params, v, force_old, force_new):
+    """Power of point loads, gravity and prescribed discs over a step (mid-step values)."""
+    sp = params
+    free = state.kind == DiscKind.FREE
+    p = jnp.zeros((), state.u.dtype)
+    t_mid = state.t - 0.5 * model.dt
+    if model.has("point_loads"):
+        s = load_ramp(t_mid, sp.point_load_ramp)
+        p = p + s * jnp.sum(jnp.where(free[:, None], sp.load_force * v, 0.0))
+    if model.has("body_force"):
+        g = ramped_body_force(sp.body_force, t_mid, sp.body_force_ramp).astype(v.dtype)
+        p = p + jnp.sum(jnp.where(free[:, None], state.mass[:, None] * g * v, 0.0))
+    moved = state.kind == DiscKind.PRESCRIBED
+    f_mid = 0.5 * (force_old + force_new)
+    return p - jnp.sum(jnp.where(moved[:, None], f_mid * v, 0.0))
+
+
+def build_disc_step(model: DiscModel):
+    """``(init, step)``: ``init(state, nbrs, params)`` evaluates the initial forces,
+    ``step(state, nbrs, params) -> (state, nbrs)`` advances one time step."""
+    dt = model.dt
+
+    def init(state, nbrs, params):
+        ev = evaluate_forces(model, state, nbrs, params, state.v, state.omega)
+        return state.replace(force=ev.force, torque=ev.torque, bonds=ev.bonds,
+                             contacts=ev.contacts)
+
+    def step(state, nbrs, params):
+        dtc = jnp.asarray(dt, state.u.dtype)
+        free = state.kind == DiscKind.FREE
+        inv_m = jnp.where(free, 1.0 / state.mass, 0.0)
+        inv_i = jnp.where(free, 1.0 / state.inertia, 0.0)
+        v_half = state.v + 0.5 * dtc * state.force * inv_m[:, None]
+        w_half = state.omega + 0.5 * dtc * state.torque * inv_i
+        still = (state.kind == DiscKind.FIXED)
+        u = state.u + dtc * jnp.where(still[:, None], 0.0, v_half)
+        theta = state.theta + dtc * jnp.where(still, 0.0, w_half)
+        step_no = state.step + 1
+        contacts = state.contacts
+        if nbrs is not None:
+            new_nbrs = model.neighbours.update(state.r0 + u, nbrs)
+            changed = jnp.any(new_nbrs.idx != nbrs.idx)
+            contacts = lax.cond(changed, lambda c: carry_contact_history(
+                c, nbrs.idx, new_nbrs.idx, state.n), lambda c: c, contacts)
+            nbrs = new_nbrs
+        moved = state.replace(u=u, theta=theta, contacts=contacts, step=step_no,
+                              t=step_no.astype(dtc.dtype) * dtc)
+        ev = evaluate_forces(model, moved, nbrs, params, v_half, w_half)
+        e = state.energy
+        power = external_power(model, moved, params, v_half, state.force, ev.force)
+        energy = e.replace(external_work=e.external_work + dtc * power,
+                           damping=e.damping + dtc * ev.losses["damping_power"],
+                           friction=e.friction + ev.losses["friction"],
+                           dashpot=e.dashpot + ev.losses["dashpot"],
+                           breakage=e.breakage + ev.losses["breakage"])
+        new = moved.replace(v=v_half + 0.5 * dtc * ev.force * inv_m[:, None],
+                            omega=w_half + 0.5 * dtc * ev.torque * inv_i,
+                            force=ev.force, torque=ev.torque, bonds=ev.bonds,
+                            contacts=ev.contacts, energy=energy)
+        return new, nbrs
+
+    return init, step
+
+
+def energy_budget(model: DiscModel, state, nbrs, params) -> dict:
+    """Kinetic and strain energy now, the ledger, and the budget residual [J/m]."""
+    ev = evaluate_forces(model, state, nbrs, params, state.v, state.omega)
+    free = state.kind == DiscKind.FREE
+    ke = 0.5 * jnp.sum(jnp.where(free, state.mass * jnp.sum(state.v**2, -1)
+                                 + state.inertia * state.omega**2, 0.0))
+    e = state.energy
+    losses = e.damping + e.friction + e.dashpot + e.breakage
+    total = ke + ev.strain["bond"] + ev.strain["contact"] + losses - e.external_work
+    return {"kinetic": ke, "bond_strain": ev.strain["bond"],
+            "contact_strain": ev.strain["contact"], "external_work": e.external_work,
+            "damping": e.damping, "friction": e.friction, "dashpot": e.dashpot,
+            "breakage": e.breakage, "total": total}

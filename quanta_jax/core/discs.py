@@ -1,0 +1,116 @@
+"""State pytrees of the solid (BPM) family: rigid discs, their bonds and their contacts.
+
+Positions are stored as reference position + displacement (``r0 + u``).  Stiff solids move
+by tiny amounts (a steel beam's bond stretches by ~1e-8 m); in float32 an absolute position
+of 0.2 m resolves only ~1.5e-8 m, but a displacement of 1e-4 m resolves ~1e-11 m.  Bond and
+contact kinematics therefore use ``(r0_j - r0_i) + (u_j - u_i)``, which keeps float32 runs
+accurate (the cantilever reaches its beam-theory deflection in float32).
+"""
+from __future__ import annotations
+
+import enum
+
+import jax.numpy as jnp
+
+from quanta_jax.core.pytree import pytree_dataclass
+
+
+class DiscKind(enum.IntEnum):
+    """How a disc moves: integrated, held in place, or moved at a prescribed velocity."""
+
+    FREE = 0
+    FIXED = 1
+    PRESCRIBED = 2
+
+
+@pytree_dataclass
+class BondState:
+    """Bonds (B of them; i < j) formed at the reference configuration.
+
+    ``d0`` is r0_j - r0_i at bonding (so the bond's rest length is |d0|); ``intact`` drops to
+    False for good when the bond breaks, and ``broken_mode`` records why (0 intact,
+    1 tension, 2 shear) and ``broken_step`` when.  ``z_tension``/``z_shear`` are standard
+    normal draws: a bond's strength is ``mean + std * z`` so that the strength mean and std
+    stay differentiable parameters.  ``material`` is the bond material (that of disc i).
+    """
+
+    i: jnp.ndarray
+    j: jnp.ndarray
+    d0: jnp.ndarray
+    material: jnp.ndarray
+    z_tension: jnp.ndarray
+    z_shear: jnp.ndarray
+    intact: jnp.ndarray
+    broken_mode: jnp.ndarray
+    broken_step: jnp.ndarray
+
+    @property
+    def count(self) -> int:
+        return self.i.shape[0]
+
+
+@pytree_dataclass
+class ContactState:
+    """Shear-spring history of the linear contact model, one entry per neighbour-list slot.
+
+    ``shear_force`` is the shear force on disc i along the contact tangent (incremental law,
+    Cundall & Strack 1979); ``key`` = i * N + j names the pair the slot held when the force
+    was stored, so history follows its pair when the neighbour list is rebuilt.
+    """
+
+    shear_force: jnp.ndarray
+    key: jnp.ndarray
+
+
+@pytree_dataclass
+class EnergyLedger:
+    """Energy flowing in and out since t = 0 [J per metre of depth], accumulated each step.
+
+    ``external_work`` is done on the discs by point loads, gravity and prescribed-velocity
+    discs; the losses are positive numbers.  With kinetic and strain energy this closes the
+    budget: KE + U_bond + U_contact + losses - external_work = initial energy.
+    """
+
+    external_work: jnp.ndarray
+    damping: jnp.ndarray
+    friction: jnp.ndarray
+    dashpot: jnp.ndarray
+    breakage: jnp.ndarray
+
+
+@pytree_dataclass
+class DiscState:
+    """All discs at one instant (N discs, 2D, thickness per the scene).
+
+    ``r0`` reference positions and ``u`` displacements [m] (position = r0 + u); ``theta``
+    rotation [rad, counter-clockwise]; ``v`` [m/s]; ``omega`` spin [rad/s]; ``radius`` [m];
+    ``mass`` [kg]; ``inertia`` [kg m^2]; ``kind`` (:class:`DiscKind`); ``material`` index;
+    ``force``/``torque`` the last evaluated totals (contacts, bonds, loads, damping; on fixed
+    and prescribed discs these are the reactions), ``t`` [s], ``step``.
+    """
+
+    r0: jnp.ndarray
+    u: jnp.ndarray
+    theta: jnp.ndarray
+    v: jnp.ndarray
+    omega: jnp.ndarray
+    radius: jnp.ndarray
+    mass: jnp.ndarray
+    inertia: jnp.ndarray
+    kind: jnp.ndarray
+    material: jnp.ndarray
+    force: jnp.ndarray
+    torque: jnp.ndarray
+    bonds: BondState
+    contacts: ContactState
+    energy: EnergyLedger
+    t: jnp.ndarray
+    step: jnp.ndarray
+
+    @property
+    def n(self) -> int:
+        return self.r0.shape[0]
+
+    @property
+    def r(self):
+        return self.r0 + self.u

@@ -1,0 +1,65 @@
+"""Linear contact with Coulomb friction and optional dashpots (Cundall & Strack 1979,
+Geotechnique 29:47; PFC 5 linear model).
+
+For two discs with d = r_j - r_i, overlap U = R_i + R_j - |d| > 0, normal n = d/|d| and
+tangent s = n rotated +90 deg:
+
+  stiffness  K_n = 2 t min(R_i, R_j) E_c / (R_i + R_j)  (PFC 5 deformability; = E_c t for
+             equal discs), K_s = K_n / kappa
+  normal     F_n = K_n U + 2 zeta_n sqrt(m_eff K_n) v_c     (compression positive; no tension
+             in the spring; v_c = -(v_j - v_i).n the closing speed; the dashpot may pull, so
+             the restitution coefficient is exp(-zeta pi / sqrt(1 - zeta^2)))
+  shear      F_s <- F_s + K_s [(v_j - v_i).s - (omega_i R_i + omega_j R_j)] dt, then
+             |F_s| <= mu K_n U (Coulomb slip; the excess spring energy is friction loss),
+             plus a shear dashpot 2 zeta_s sqrt(m_eff K_s) times the sliding speed
+  forces     on i: -F_n n + F_s s, on j the opposite; torques R_i F_s on i and R_j F_s on j.
+
+m_eff = m_i m_j / (m_i + m_j).  A pair out of contact keeps no shear force.
+"""
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+
+def contact_stiffness(modulus, stiffness_ratio, radius_i, radius_j, thickness):
+    kn = 2.0 * thickness * jnp.minimum(radius_i, radius_j) * modulus / (radius_i + radius_j)
+    return kn, kn / stiffness_ratio
+
+
+def linear_contact_forces(d, v_rel, spin_sum_r, radius_i, radius_j, shear_force_old,
+                          stiffness, friction, dt, dashpot=None):
+    """One contact update.
+
+    ``d`` (P, 2) = r_j - r_i; ``v_rel`` = v_j - v_i; ``spin_sum_r`` = omega_i R_i +
+    omega_j R_j; ``dashpot`` = (c_n, c_s) coefficients [N s/m] or None.
+    Returns ``(force_i, torque_i, torque_j, shear_force, touching, energies)`` where
+    ``energies`` = (strain energy, friction loss this step, dashpot power).
+    """
+    kn, ks = stiffness
+    dist = jnp.sqrt(jnp.sum(d * d, -1))
+    overlap = radius_i + radius_j - dist
+    touching = overlap > 0.0
+    n = d / dist[..., None]
+    s = jnp.stack([-n[..., 1], n[..., 0]], -1)
+    v_n = jnp.sum(v_rel * n, -1)
+    v_s = jnp.sum(v_rel * s, -1) - spin_sum_r
+    f_spring = jnp.where(touching, kn * overlap, 0.0)
+    trial = jnp.where(touching, shear_force_old + ks * v_s * dt, 0.0)
+    cap = friction * f_spring
+    fs = jnp.clip(trial, -cap, cap)
+    friction_loss = (trial**2 - fs**2) / (2.0 * ks)
+    released = jnp.where(touching, 0.0, shear_force_old**2 / (2.0 * ks))
+    fn = f_spring
+    power = jnp.zeros_like(dist)
+    fs_total = fs
+    if dashpot is not None:
+        c_n, c_s = dashpot
+        fd_n = jnp.where(touching, -c_n * v_n, 0.0)
+        fd_s = jnp.where(touching, c_s * v_s, 0.0)
+        fn = fn + fd_n
+        fs_total = fs + fd_s
+        power = fd_n * (-v_n) + fd_s * v_s
+    force_i = -fn[..., None] * n + fs_total[..., None] * s
+    strain = jnp.where(touching, 0.5 * kn * overlap**2 + fs**2 / (2.0 * ks), 0.0)
+    return (force_i, radius_i * fs_total, radius_j * fs_total, fs, touching,
+            (strain, friction_loss + released, power))

@@ -1,0 +1,145 @@
+"""Disc scenes as arrays: positions and radii of every disc group, the bonds formed at
+t = 0, point loads per disc, and the critical time step.  Numpy, outside jit."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import h5py
+import numpy as np
+from scipy.spatial import cKDTree
+
+from quanta_jax.compose.timestep import disc_time_step_limits
+from quanta_jax.physics.bpm.linear_contact import contact_stiffness
+from quanta_jax.physics.bpm.parallel_bond import bond_radii, parallel_bond_stiffness
+from quanta_jax.scenes.geometry import hex_packing, square_packing
+from quanta_jax.scenes.model import DiscGroup, Scene
+
+PACKINGS = {"square": square_packing, "hex": hex_packing}
+KINDS = ("free", "fixed", "prescribed")
+
+
+def read_specimen(path) -> tuple:
+    """``(positions, radii)`` from a specimen file (see ``quanta_jax.lab.genesis``)."""
+    with h5py.File(Path(path), "r") as f:
+        return np.asarray(f["positions"][()], float), np.asarray(f["radii"][()], float)
+
+
+def group_discs(group: DiscGroup, base: Path = Path(".")) -> tuple:
+    """``(positions (n, 2), radii (n,))`` of one disc group."""
+    if group.packing is not None:
+        (x0, y0), (x1, y1) = group.box
+        pts = PACKINGS[group.packing]((x0, y0), (x1, y1), group.radius)
+        return pts, np.full(len(pts), float(group.radius))
+    if group.positions is not None:
+        pts = np.asarray(group.positions, float).reshape(-1, 2)
+        radii = np.asarray(group.radii, float).reshape(-1)
+        return pts, radii
+    path = Path(group.file)
+    return read_specimen(path if path.is_absolute() else base / path)
+
+
+def scene_discs(scene: Scene, base: Path = Path(".")) -> dict:
+    """All discs in group order: positions, radii, group index, kind name per group."""
+    pos, rad, grp = [], [], []
+    for k, g in enumerate(scene.discs):
+        p, r = group_discs(g, base)
+        pos.append(p)
+        rad.append(r)
+        grp.append(np.full(len(r), k))
+    return {"positions": np.concatenate(pos), "radii": np.concatenate(rad),
+            "group": np.concatenate(grp)}
+
+
+def touching_pairs(positions, radii, gap_fraction: float) -> np.ndarray:
+    """(B, 2) pairs i < j with gap <= gap_fraction * min radius, sorted by (i, j)."""
+    tree = cKDTree(positions)
+    reach = 2.0 * radii.max() * (1.0 + gap_fraction)
+    pairs = np.array(sorted(tree.query_pairs(reach)), dtype=np.int64).reshape(-1, 2)
+    if len(pairs) == 0:
+        return pairs
+    i, j = pairs[:, 0], pairs[:, 1]
+    dist = np.linalg.norm(positions[j] - positions[i], axis=1)
+    gap = dist - radii[i] - radii[j]
+    keep = gap <= gap_fraction * np.minimum(radii[i], radii[j])
+    return pairs[keep]
+
+
+def scene_bonds(scene: Scene, discs: dict) -> np.ndarray:
+    """The bonded pairs at t = 0 (none without a bond effect)."""
+    if not any(e in scene.effects for e in ("parallel_bonds", "contact_bonds")):
+        return np.zeros((0, 2), np.int64)
+    names = [g.name for g in scene.discs]
+    chosen = scene.bonding.groups if scene.bonding.groups is not None else names
+    member = np.isin(discs["group"], [names.index(n) for n in chosen])
+    pairs = touching_pairs(discs["positions"], discs["radii"], scene.bonding.gap)
+    return pairs[member[pairs[:, 0]] & member[pairs[:, 1]]] if len(pairs) else pairs
+
+
+def select_in_region(positions, region) -> np.ndarray:
+    if region is None:
+        return np.ones(len(positions), bool)
+    (x0, y0), (x1, y1) = region
+    return ((positions[:, 0] >= x0) & (positions[:, 0] <= x1)
+            & (positions[:, 1] >= y0) & (positions[:, 1] <= y1))
+
+
+def point_loads(scene: Scene, discs: dict) -> tuple:
+    """``(force (N, 2), moment (N,))`` per disc: each load shared equally by its discs."""
+    n = len(discs["radii"])
+    force, moment = np.zeros((n, 2)), np.zeros(n)
+    names = [g.name for g in scene.discs]
+    for load in scene.loads:
+        sel = (discs["group"] == names.index(load.group)) & select_in_region(
+            discs["positions"], load.region)
+        k = sel.sum()
+        force[sel] += np.asarray(load.force, float) / k
+        moment[sel] += load.moment / k
+    return force, moment
+
+
+def disc_masses(scene: Scene, discs: dict) -> tuple:
+    """``(mass, inertia)`` of solid discs: m = rho pi R^2 t, I = m R^2 / 2."""
+    rho = np.array([scene.solids[scene.solid_index(scene.discs[g].material)].density
+                    for g in discs["group"]])
+    mass = rho * math.pi * discs["radii"] ** 2 * scene.thickness
+    return mass, 0.5 * mass * discs["radii"] ** 2
+
+
+def critical_time_step(scene: Scene, discs: dict, bonds: np.ndarray) -> dict:
+    """The disc time-step limits (see ``compose.timestep.disc_time_step_limits``) from the
+    bond stiffnesses and, with contacts, the touching pairs at t = 0 (at least one contact
+    per disc, with its own kind of partner)."""
+    r, mat_of = discs["radii"], discs["group"]
+    solid = [scene.solids[scene.solid_index(scene.discs[g].material)] for g in mat_of]
+    n = len(r)
+    k_tran, k_rot = np.zeros(n), np.zeros(n)
+    pairs = []
+    if len(bonds) and "parallel_bonds" in scene.effects:
+        i, j = bonds[:, 0], bonds[:, 1]
+        lam = np.array([solid[a].bond_radius_multiplier for a in i])
+        rs, _ = bond_radii(r[i], r[j], lam, scene.bond_radius_rule)
+        kn, ks, kt = (np.asarray(x) for x in parallel_bond_stiffness(
+            np.array([solid[a].bond_modulus for a in i]),
+            np.array([solid[a].bond_stiffness_ratio for a in i]), r[i], r[j], rs,
+            scene.thickness))
+        pairs.append((i, j, np.maximum(kn, ks), kt, ks))
+    if "linear_contact" in scene.effects or "contact_bonds" in scene.effects:
+        touch = touching_pairs(discs["positions"], r, 1e-6)
+        alone = np.setdiff1d(np.arange(n), touch.ravel())
+        i = np.concatenate([touch[:, 0], alone]).astype(int)
+        j = np.concatenate([touch[:, 1], alone]).astype(int)
+        kn, ks = (np.asarray(x) for x in contact_stiffness(
+            np.array([solid[a].contact_modulus for a in i]),
+            np.array([solid[a].contact_stiffness_ratio for a in i]), r[i], r[j],
+            scene.thickness))
+        pairs.append((i, j, np.maximum(kn, ks), 0.0 * kn, ks))
+    for i, j, kt_, kr, ks in pairs:
+        np.add.at(k_tran, i, kt_)
+        np.add.at(k_tran, j, kt_)
+        np.add.at(k_rot, i, kr + ks * r[i] ** 2)
+        np.add.at(k_rot, j, kr + ks * r[j] ** 2)
+    mass, inertia = disc_masses(scene, discs)
+    free = np.array([scene.discs[g].kind == "free" for g in mat_of])
+    return disc_time_step_limits(mass[free], inertia[free], k_tran[free], k_rot[free],
+                                 scene.numerics.dt_safety)

@@ -1,0 +1,230 @@
+"""Validation of disc (BPM) scenes: every problem names the field and the fix, and the time
+step is checked against the critical step before anything is compiled."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from quanta_jax.compose.disc_effects import BOND_EFFECTS, DISC_EFFECTS
+from quanta_jax.compose.effects import EFFECTS
+from quanta_jax.physics.bpm.parallel_bond import RADIUS_RULES
+from quanta_jax.scenes.discs import (
+    KINDS,
+    PACKINGS,
+    critical_time_step,
+    scene_bonds,
+    scene_discs,
+    select_in_region,
+)
+from quanta_jax.scenes.field_checks import _did_you_mean, _is_box, _is_pair
+from quanta_jax.scenes.model import Scene
+
+MAX_DISCS = 46340  # contact keys i * N + j must fit in int32
+
+
+def _solid_materials(scene, add):
+    names = [m.name for m in scene.solids]
+    if not scene.solids:
+        add("solids", "a scene with discs needs at least one solid material ([[solids]]).")
+    if len(set(names)) != len(names):
+        add("solids", f"solid names must be unique, got {names}.")
+    for k, m in enumerate(scene.solids):
+        f = f"solids[{k}] ({m.name})"
+        if not m.density > 0:
+            add(f"{f}.density", f"must be > 0 kg/m^3, got {m.density}.")
+        for name in ("contact_modulus", "bond_modulus", "friction", "tensile_strength_std",
+                     "shear_strength_std"):
+            if not getattr(m, name) >= 0:
+                add(f"{f}.{name}", f"must be >= 0, got {getattr(m, name)}.")
+        for name in ("contact_stiffness_ratio", "bond_stiffness_ratio", "bond_radius_multiplier",
+                     "tensile_strength", "shear_strength", "contact_bond_normal_strength",
+                     "contact_bond_shear_strength"):
+            if not getattr(m, name) > 0:
+                add(f"{f}.{name}", f"must be > 0, got {getattr(m, name)}.")
+        for name in ("normal_damping", "shear_damping"):
+            if not 0 <= getattr(m, name) < 1:
+                add(f"{f}.{name}", f"is a critical-damping ratio and must lie in [0, 1), got "
+                    f"{getattr(m, name)}.")
+        if not 0 <= m.moment_contribution <= 1:
+            add(f"{f}.moment_contribution", f"beta_bar must lie in [0, 1], got "
+                f"{m.moment_contribution}.")
+    return names
+
+
+def _effects(scene, add):
+    seen = set()
+    for k, e in enumerate(scene.effects):
+        if e in EFFECTS and e not in DISC_EFFECTS:
+            add(f"effects[{k}]", f"{e!r} acts on fluid particles, but the scene has no fluid "
+                "[[groups]].")
+        elif e not in DISC_EFFECTS:
+            add(f"effects[{k}]", f"{e!r} is not a known effect.{_did_you_mean(e, DISC_EFFECTS)}"
+                f" Disc effects: {', '.join(DISC_EFFECTS)}.")
+        elif e in seen:
+            add(f"effects[{k}]", f"{e!r} is listed twice.")
+        seen.add(e)
+    fx = scene.effects
+    if all(b in fx for b in BOND_EFFECTS):
+        add("effects", "choose one bond model: 'parallel_bonds' or 'contact_bonds'.")
+    if "contact_dashpots" in fx and "linear_contact" not in fx:
+        add("effects", "'contact_dashpots' damps contacts: add 'linear_contact'.")
+    if "contact_bonds" in fx and "linear_contact" not in fx:
+        add("effects", "'contact_bonds' hand over to the contact law when they break: add "
+            "'linear_contact'.")
+    for name in ("local_damping", "viscous_damping"):
+        val = getattr(scene, name)
+        if name in fx and not val > 0:
+            add(name, f"effects lists {name!r} but {name} = {val}: set it (e.g. "
+                f"{'0.7' if name == 'local_damping' else 'c = 2 zeta omega_1 [1/s]'}) or drop "
+                "the effect.")
+        elif val and name not in fx:
+            add("effects", f"{name} = {val} is set but {name!r} is not in effects: add it.")
+    if "local_damping" in fx and not scene.local_damping < 1:
+        add("local_damping", f"alpha must be < 1, got {scene.local_damping}.")
+    has_g = any(v != 0 for v in scene.body_force)
+    if "body_force" in fx and not has_g:
+        add("body_force", "effects lists 'body_force' but body_force is [0, 0]: set it or drop "
+            "the effect.")
+    if has_g and "body_force" not in fx:
+        add("effects", "body_force is set but 'body_force' is not in effects: add it.")
+    if scene.loads and "point_loads" not in fx:
+        add("effects", "the scene has [[loads]] but 'point_loads' is not in effects: add it.")
+    if "point_loads" in fx and not scene.loads:
+        add("loads", "effects lists 'point_loads' but there are no [[loads]].")
+
+
+def _groups(scene, add, solid_names):
+    gnames = [g.name for g in scene.discs]
+    if len(set(gnames)) != len(gnames):
+        add("discs", f"disc group names must be unique, got {gnames}.")
+    ok = True
+    for k, g in enumerate(scene.discs):
+        f = f"discs[{k}] ({g.name})"
+        if g.material not in solid_names:
+            add(f"{f}.material", f"{g.material!r} is not a solid material."
+                f"{_did_you_mean(g.material, solid_names)} Solids: {', '.join(solid_names)}.")
+            ok = False
+        if g.kind not in KINDS:
+            add(f"{f}.kind", f"must be one of {KINDS}, got {g.kind!r}.")
+        if not _is_pair(g.velocity):
+            add(f"{f}.velocity", f"must be [vx, vy] in m/s, got {g.velocity!r}.")
+        ways = [w for w in ("packing", "positions", "file") if getattr(g, w) is not None]
+        if len(ways) != 1:
+            add(f, "give exactly one placement: packing (+ box, radius), positions (+ radii) "
+                f"or file; got {ways or 'none'}.")
+            ok = False
+            continue
+        if g.packing is not None:
+            if g.packing not in PACKINGS:
+                add(f"{f}.packing", f"unknown packing {g.packing!r}; known: {list(PACKINGS)}.")
+                ok = False
+            if g.box is None or not _is_box(g.box) or not (
+                    g.box[1][0] > g.box[0][0] and g.box[1][1] > g.box[0][1]):
+                add(f"{f}.box", f"must be [[x0, y0], [x1, y1]] with x1 > x0, y1 > y0, got "
+                    f"{g.box!r}.")
+                ok = False
+            if not (isinstance(g.radius, (int, float)) and g.radius > 0):
+                add(f"{f}.radius", f"disc radius must be > 0 m, got {g.radius!r}.")
+                ok = False
+        elif g.positions is not None:
+            pts = np.asarray(g.positions, float)
+            if pts.ndim != 2 or pts.shape[1] != 2:
+                add(f"{f}.positions", "must be a list of [x, y] pairs.")
+                ok = False
+            elif g.radii is None or len(g.radii) != len(pts) or min(g.radii) <= 0:
+                add(f"{f}.radii", f"need one radius > 0 per position ({len(pts)}).")
+                ok = False
+        elif not Path(g.file).exists():
+            add(f"{f}.file", f"specimen file {g.file} does not exist (write one with "
+                "quanta_jax.lab.genesis).")
+            ok = False
+    return ok
+
+
+def _loads(scene, add, discs):
+    names = [g.name for g in scene.discs]
+    for k, load in enumerate(scene.loads):
+        f = f"loads[{k}] ({load.name})"
+        if load.group not in names:
+            add(f"{f}.group", f"{load.group!r} is not a disc group.{_did_you_mean(load.group, names)}")
+            continue
+        if not _is_pair(load.force):
+            add(f"{f}.force", f"must be [fx, fy] in N, got {load.force!r}.")
+        if load.region is not None and not _is_box(load.region):
+            add(f"{f}.region", f"must be [[x0, y0], [x1, y1]], got {load.region!r}.")
+            continue
+        if discs is not None:
+            sel = (discs["group"] == names.index(load.group)) & select_in_region(
+                discs["positions"], load.region)
+            if not sel.any():
+                add(f"{f}.region", "selects no disc of the group: widen the region.")
+    if scene.load_ramp < 0:
+        add("load_ramp", f"must be >= 0 s, got {scene.load_ramp}.")
+
+
+def validate_solid(scene: Scene, add) -> None:
+    """Add every problem of a disc scene to ``add(field, message)``."""
+    num = scene.numerics
+    solid_names = _solid_materials(scene, add)
+    _effects(scene, add)
+    if scene.bond_radius_rule not in RADIUS_RULES:
+        add("bond_radius_rule", f"must be one of {RADIUS_RULES}, got {scene.bond_radius_rule!r}.")
+    if not scene.thickness > 0:
+        add("thickness", f"out-of-plane thickness must be > 0 m, got {scene.thickness}.")
+    if not num.dt_safety > 0 or num.dt_safety > 1:
+        add("numerics.dt_safety", f"must lie in (0, 1], got {num.dt_safety}.")
+    if num.stop_kinetic_ratio is not None and not num.stop_kinetic_ratio > 0:
+        add("numerics.stop_kinetic_ratio", f"must be > 0, got {num.stop_kinetic_ratio}.")
+    if not num.contact_skin >= 0:
+        add("numerics.contact_skin", f"must be >= 0 (in mean radii), got {num.contact_skin}.")
+    gnames = [g.name for g in scene.discs]
+    if scene.bonding.groups is not None:
+        for g in scene.bonding.groups:
+            if g not in gnames:
+                add("bonding.groups", f"{g!r} is not a disc group.{_did_you_mean(g, gnames)}")
+    if not scene.bonding.gap >= 0:
+        add("bonding.gap", f"must be >= 0 (fraction of the smaller radius), got "
+            f"{scene.bonding.gap}.")
+    discs = scene_discs(scene) if _groups(scene, add, solid_names) else None
+    _loads(scene, add, discs)
+    if discs is None:
+        return
+    n = len(discs["radii"])
+    if n > MAX_DISCS:
+        add("discs", f"{n} discs exceed the supported {MAX_DISCS}.")
+    lo, hi = np.array(scene.domain.lo), np.array(scene.domain.hi)
+    r = discs["radii"][:, None]
+    out = np.any((discs["positions"] - r < lo) | (discs["positions"] + r > hi), axis=1)
+    if out.any():
+        p = discs["positions"][out][0]
+        add("domain", f"{out.sum()} discs reach outside the domain (e.g. at ({p[0]:.4g}, "
+            f"{p[1]:.4g})): enlarge domain.lo/hi.")
+    mats = {m.name: m for m in scene.solids}
+    used = [mats[g.material] for g in scene.discs if g.material in mats]
+    if "parallel_bonds" in scene.effects and not any(m.bond_modulus > 0 for m in used):
+        add("effects", "lists 'parallel_bonds' but every solid has bond_modulus = 0: set "
+            "solids[].bond_modulus (E_bar).")
+    if "linear_contact" in scene.effects and not any(m.contact_modulus > 0 for m in used):
+        add("effects", "lists 'linear_contact' but every solid has contact_modulus = 0: set "
+            "solids[].contact_modulus (E_c).")
+    bonds = scene_bonds(scene, discs)
+    if any(e in scene.effects for e in BOND_EFFECTS) and len(bonds) == 0:
+        add("bonding", "a bond effect is listed but no two discs touch within bonding.gap: "
+            "check the packing or raise bonding.gap.")
+    limits = critical_time_step(scene, discs, bonds)
+    if not limits:
+        add("effects", "nothing sets a time scale (no bonds or contacts): give numerics.dt.")
+        if num.dt is None:
+            return
+    if num.dt is not None:
+        if not num.dt > 0:
+            add("numerics.dt", f"must be > 0 s, got {num.dt}.")
+        elif limits and num.dt > min(limits.values()) * (1 + 1e-9):
+            which = min(limits, key=limits.get)
+            add("numerics.dt", f"= {num.dt:g} s exceeds the critical disc time step "
+                f"{min(limits.values()):.4g} s ({which}, with dt_safety = {num.dt_safety}): "
+                "lower dt, or omit it to use the automatic step.")
+    if limits and not math.isfinite(min(limits.values())):
+        add("numerics", "could not determine a stable time step.")
