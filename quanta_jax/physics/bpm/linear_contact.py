@@ -27,11 +27,14 @@ def contact_stiffness(modulus, stiffness_ratio, radius_i, radius_j, thickness):
 
 
 def linear_contact_forces(d, v_rel, spin_sum_r, radius_i, radius_j, shear_force_old,
-                          stiffness, friction, dt, dashpot=None):
+                          stiffness, friction, dt, dashpot=None, v_rel_now=None,
+                          spin_now=None):
     """One contact update.
 
-    ``d`` (P, 2) = r_j - r_i; ``v_rel`` = v_j - v_i; ``spin_sum_r`` = omega_i R_i +
-    omega_j R_j; ``dashpot`` = (c_n, c_s) coefficients [N s/m] or None.
+    ``d`` (P, 2) = r_j - r_i; ``v_rel`` = v_j - v_i over the step and ``spin_sum_r`` =
+    omega_i R_i + omega_j R_j (the shear increment); ``v_rel_now``/``spin_now`` the same
+    now, for the dashpots (default: the step values); ``dashpot`` = (c_n, c_s) [N s/m] or
+    None.
     Returns ``(force_i, torque_i, torque_j, shear_force, touching, energies)`` where
     ``energies`` = (strain energy, friction loss this step, dashpot power).
     """
@@ -54,6 +57,9 @@ def linear_contact_forces(d, v_rel, spin_sum_r, radius_i, radius_j, shear_force_
     fs_total = fs
     if dashpot is not None:
         c_n, c_s = dashpot
+        if v_rel_now is not None:
+            v_n = jnp.sum(v_rel_now * n, -1)
+            v_s = jnp.sum(v_rel_now * s, -1) - spin_now
         fd_n = jnp.where(touching, -c_n * v_n, 0.0)
         fd_s = jnp.where(touching, c_s * v_s, 0.0)
         fn = fn + fd_n
