@@ -154,13 +154,16 @@ def _contact_terms(model: DiscModel, state, nbrs, params, v, omega, v_now, omega
     dashpot = None
     if model.has("contact_dashpots"):
         with jax.named_scope("contact_dashpots"):
-            m_i, m_j = state.mass[ii], state.mass[jj]
-            free_i, free_j = state.kind[ii] == DiscKind.FREE, state.kind[jj] == DiscKind.FREE
             # a fixed or prescribed partner acts as infinitely heavy
-            m_eff = jnp.where(free_i & free_j, m_i * m_j / (m_i + m_j),
-                              jnp.where(free_i, m_i, m_j))
-            dashpot = (2.0 * P.normal_damping[mi] * jnp.sqrt(m_eff * stiff[0]),
-                       2.0 * P.shear_damping[mi] * jnp.sqrt(m_eff * stiff[1]))
+            inv_m = jnp.where(state.kind == DiscKind.FREE, 1.0 / state.mass, 0.0)
+            inv_i = jnp.where(state.kind == DiscKind.FREE, 1.0 / state.inertia, 0.0)
+            sum_n = inv_m[ii] + inv_m[jj]
+            sum_t = sum_n + ri**2 * inv_i[ii] + rj**2 * inv_i[jj]
+            # two immovable discs: no dashpot (and no division by zero)
+            m_n = jnp.where(sum_n > 0, 1.0 / jnp.where(sum_n > 0, sum_n, 1.0), 0.0)
+            m_t = jnp.where(sum_t > 0, 1.0 / jnp.where(sum_t > 0, sum_t, 1.0), 0.0)
+            dashpot = (2.0 * P.normal_damping[mi] * jnp.sqrt(m_n * stiff[0]),
+                       2.0 * P.shear_damping[mi] * jnp.sqrt(m_t * stiff[1]))
     v_rel = v[jj] - v[ii]
     spin = omega[ii] * ri + omega[jj] * rj
     v_rel_now = v_now[jj] - v_now[ii]

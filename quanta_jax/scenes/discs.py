@@ -108,8 +108,7 @@ def disc_masses(scene: Scene, discs: dict) -> tuple:
 
 def critical_time_step(scene: Scene, discs: dict, bonds: np.ndarray) -> dict:
     """The disc time-step limits (see ``compose.timestep.disc_time_step_limits``) from the
-    bond stiffnesses and, with contacts, the touching pairs at t = 0 (at least one contact
-    per disc, with its own kind of partner)."""
+    bond stiffnesses and, with contacts, the contacts a disc has or may get."""
     r, mat_of = discs["radii"], discs["group"]
     solid = [scene.solids[scene.solid_index(scene.discs[g].material)] for g in mat_of]
     n = len(r)
@@ -125,15 +124,15 @@ def critical_time_step(scene: Scene, discs: dict, bonds: np.ndarray) -> dict:
             scene.thickness))
         pairs.append((i, j, np.maximum(kn, ks), kt, ks))
     if "linear_contact" in scene.effects or "contact_bonds" in scene.effects:
+        # each disc counted with its touching partners, at least 4 (a dense 2D packing),
+        # each as stiff as a contact with an equal disc
         touch = touching_pairs(discs["positions"], r, 1e-6)
-        alone = np.setdiff1d(np.arange(n), touch.ravel())
-        i = np.concatenate([touch[:, 0], alone]).astype(int)
-        j = np.concatenate([touch[:, 1], alone]).astype(int)
+        count = np.maximum(np.bincount(touch.ravel(), minlength=n), 4)
         kn, ks = (np.asarray(x) for x in contact_stiffness(
-            np.array([solid[a].contact_modulus for a in i]),
-            np.array([solid[a].contact_stiffness_ratio for a in i]), r[i], r[j],
-            scene.thickness))
-        pairs.append((i, j, np.maximum(kn, ks), 0.0 * kn, ks))
+            np.array([m.contact_modulus for m in solid]),
+            np.array([m.contact_stiffness_ratio for m in solid]), r, r, scene.thickness))
+        k_tran += count * np.maximum(kn, ks)
+        k_rot += count * ks * r**2
     for i, j, kt_, kr, ks in pairs:
         np.add.at(k_tran, i, kt_)
         np.add.at(k_tran, j, kt_)
@@ -141,5 +140,9 @@ def critical_time_step(scene: Scene, discs: dict, bonds: np.ndarray) -> dict:
         np.add.at(k_rot, j, kr + ks * r[j] ** 2)
     mass, inertia = disc_masses(scene, discs)
     free = np.array([scene.discs[g].kind == "free" for g in mat_of])
-    return disc_time_step_limits(mass[free], inertia[free], k_tran[free], k_rot[free],
-                                 scene.numerics.dt_safety)
+    safety = scene.numerics.dt_safety
+    if "contact_dashpots" in scene.effects:
+        # explicit damped oscillator: stable for omega dt < 2 (sqrt(1 + zeta^2) - zeta)
+        zeta = max(max(m.normal_damping, m.shear_damping) for m in scene.solids)
+        safety *= math.sqrt(1 + zeta**2) - zeta
+    return disc_time_step_limits(mass[free], inertia[free], k_tran[free], k_rot[free], safety)

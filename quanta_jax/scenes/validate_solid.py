@@ -17,6 +17,7 @@ from quanta_jax.scenes.discs import (
     scene_bonds,
     scene_discs,
     select_in_region,
+    touching_pairs,
 )
 from quanta_jax.scenes.field_checks import _did_you_mean, _is_box, _is_pair
 from quanta_jax.scenes.model import Scene
@@ -201,6 +202,13 @@ def validate_solid(scene: Scene, add) -> None:
         p = discs["positions"][out][0]
         add("domain", f"{out.sum()} discs reach outside the domain (e.g. at ({p[0]:.4g}, "
             f"{p[1]:.4g})): enlarge domain.lo/hi.")
+    close = touching_pairs(discs["positions"], discs["radii"], -0.5)
+    if len(close):
+        a, b = close[0]
+        p = discs["positions"][a]
+        add("discs", f"{len(close)} disc pairs overlap by more than half the smaller radius at "
+            f"t = 0 (e.g. discs {a} and {b} near ({p[0]:.4g}, {p[1]:.4g})): they would fly "
+            "apart; space them out (genesis equilibrates packings).")
     mats = {m.name: m for m in scene.solids}
     used = [mats[g.material] for g in scene.discs if g.material in mats]
     if "parallel_bonds" in scene.effects and not any(m.bond_modulus > 0 for m in used):

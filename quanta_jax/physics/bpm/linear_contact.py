@@ -14,7 +14,10 @@ tangent s = n rotated +90 deg:
              plus a shear dashpot 2 zeta_s sqrt(m_eff K_s) times the sliding speed
   forces     on i: -F_n n + F_s s, on j the opposite; torques R_i F_s on i and R_j F_s on j.
 
-m_eff = m_i m_j / (m_i + m_j).  A pair out of contact keeps no shear force.
+m_eff = 1 / (1/m_i + 1/m_j) for the normal dashpot; the shear dashpot uses the mass of
+tangential motion at the contact point, 1 / (1/m_i + 1/m_j + R_i^2/I_i + R_j^2/I_j) (= m_eff/3
+for equal discs), so that zeta_s is the damping ratio of that motion.  A pair out of contact
+keeps no shear force.
 """
 from __future__ import annotations
 
@@ -50,8 +53,11 @@ def linear_contact_forces(d, v_rel, spin_sum_r, radius_i, radius_j, shear_force_
     trial = jnp.where(touching, shear_force_old + ks * v_s * dt, 0.0)
     cap = friction * f_spring
     fs = jnp.clip(trial, -cap, cap)
-    friction_loss = (trial**2 - fs**2) / (2.0 * ks)
-    released = jnp.where(touching, 0.0, shear_force_old**2 / (2.0 * ks))
+    # work done on the shear spring over the step minus the change of its stored energy
+    slide = v_s * dt
+    friction_loss = jnp.where(
+        touching, 0.5 * (shear_force_old + fs) * slide - (fs**2 - shear_force_old**2) / (2 * ks),
+        shear_force_old**2 / (2.0 * ks))  # a contact that opens releases its shear spring
     fn = f_spring
     power = jnp.zeros_like(dist)
     fs_total = fs
@@ -68,4 +74,4 @@ def linear_contact_forces(d, v_rel, spin_sum_r, radius_i, radius_j, shear_force_
     force_i = -fn[..., None] * n + fs_total[..., None] * s
     strain = jnp.where(touching, 0.5 * kn * overlap**2 + fs**2 / (2.0 * ks), 0.0)
     return (force_i, radius_i * fs_total, radius_j * fs_total, fs, touching,
-            (strain, friction_loss + released, power))
+            (strain, friction_loss, power))
