@@ -26,6 +26,7 @@ import jax.numpy as jnp
 from jax import lax
 from jax.ops import segment_sum
 
+from quanta_jax.core.compensated import compensated_add, compensated_difference
 from quanta_jax.core.discs import DiscKind
 from quanta_jax.core.neighbours import NeighbourFns
 from quanta_jax.core.space import Domain
@@ -81,8 +82,8 @@ def _gather(model: DiscModel, state, i, j):
     """Pair quantities for index arrays i, j (padding index N maps to disc 0, masked later)."""
     n = state.n
     ii, jj = jnp.minimum(i, n - 1), jnp.minimum(j, n - 1)
-    d = model.domain.displacement(state.r0[jj] - state.r0[ii] + (state.u[jj] - state.u[ii]),
-                                  jnp.zeros(2, state.u.dtype))
+    du = compensated_difference(state.u, state.u_lo, ii, jj)
+    d = model.domain.displacement(state.r0[jj] - state.r0[ii] + du, jnp.zeros(2, du.dtype))
     return ii, jj, d
 
 
@@ -99,8 +100,9 @@ def _bond_terms(model: DiscModel, state, params):
     P = params
     ri, rj = state.radius[b.i], state.radius[b.j]
     m = b.material
-    du = state.u[b.j] - state.u[b.i]
-    deform = bond_deformation(b.d0, du, ri, rj, state.theta[b.i], state.theta[b.j])
+    du = compensated_difference(state.u, state.u_lo, b.i, b.j)
+    theta = state.theta + state.theta_lo
+    deform = bond_deformation(b.d0, du, ri, rj, theta[b.i], theta[b.j])
     if model.bond_effect == "parallel_bonds":
         r_stiff, r_strength = bond_radii(ri, rj, P.bond_radius_multiplier[m], model.radius_rule)
         stiff = parallel_bond_stiffness(P.bond_modulus[m], P.bond_stiffness_ratio[m], ri, rj,
@@ -221,15 +223,17 @@ def evaluate_forces(model: DiscModel, state, nbrs, params, v, omega, v_now=None,
             strain["contact"], losses["friction"], losses["dashpot"] = u_c, fric, dash
     force, torque = total[:, :2], total[:, 2]
     pair_stress = total[:, 3:].reshape(n, 2, 2)
+    # loads act on free discs only, so a fixed or prescribed disc's force is its reaction
+    free = state.kind == DiscKind.FREE
     if model.has("point_loads"):
         with jax.named_scope("point_loads"):
             s = load_ramp(state.t, sp.point_load_ramp)
-            force = force + s * sp.load_force
-            torque = torque + s * sp.load_moment
+            force = force + s * sp.load_force * free[:, None]
+            torque = torque + s * sp.load_moment * free
     if model.has("body_force"):
         with jax.named_scope("body_force"):
             g = ramped_body_force(sp.body_force, state.t, sp.body_force_ramp)
-            force = force + state.mass[:, None] * g.astype(dtype)
+            force = force + (state.mass * free)[:, None] * g.astype(dtype)
     damp_f, damp_t = jnp.zeros_like(force), jnp.zeros_like(torque)
     if model.has("local_damping"):
         with jax.named_scope("local_damping"):
@@ -239,7 +243,6 @@ def evaluate_forces(model: DiscModel, state, nbrs, params, v, omega, v_now=None,
         with jax.named_scope("viscous_damping"):
             damp_f = damp_f + viscous_damping(state.mass, v_now, sp.viscous_damping)
             damp_t = damp_t + viscous_damping(state.inertia, omega_now, sp.viscous_damping)
-    free = state.kind == DiscKind.FREE
     losses["damping_power"] = -jnp.sum(jnp.where(free[:, None], damp_f * v_now, 0.0)) \
         - jnp.sum(jnp.where(free, damp_t * omega_now, 0.0))
     return Evaluation(force=force + damp_f, torque=torque + damp_t, bonds=bonds,
@@ -292,8 +295,10 @@ def build_disc_step(model: DiscModel):
         v_half = state.v + 0.5 * dtc * state.force * inv_m[:, None]
         w_half = state.omega + 0.5 * dtc * state.torque * inv_i
         still = (state.kind == DiscKind.FIXED)
-        u = state.u + dtc * jnp.where(still[:, None], 0.0, v_half)
-        theta = state.theta + dtc * jnp.where(still, 0.0, w_half)
+        u, u_lo = compensated_add(state.u, state.u_lo,
+                                  dtc * jnp.where(still[:, None], 0.0, v_half))
+        theta, theta_lo = compensated_add(state.theta, state.theta_lo,
+                                          dtc * jnp.where(still, 0.0, w_half))
         step_no = state.step + 1
         contacts = state.contacts
         if nbrs is not None:
@@ -302,7 +307,8 @@ def build_disc_step(model: DiscModel):
             contacts = lax.cond(changed, lambda c: carry_contact_history(
                 c, nbrs.idx, new_nbrs.idx, state.n), lambda c: c, contacts)
             nbrs = new_nbrs
-        moved = state.replace(u=u, theta=theta, contacts=contacts, step=step_no,
+        moved = state.replace(u=u, u_lo=u_lo, theta=theta, theta_lo=theta_lo,
+                              contacts=contacts, step=step_no,
                               t=step_no.astype(dtc.dtype) * dtc)
         # predicted v^{n+1} = v^n + dt a^n for velocity-proportional forces
         v_pred = v_half + 0.5 * dtc * state.force * inv_m[:, None]

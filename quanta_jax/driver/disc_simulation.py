@@ -72,7 +72,8 @@ def initial_disc_state(scene: Scene, discs: dict, bonds: np.ndarray, dtype) -> D
     if nb:
         bond_state = bond_state.replace(d0=r0[bond_state.j] - r0[bond_state.i])
     return DiscState(
-        r0=r0, u=jnp.zeros((n, 2), dtype), theta=jnp.zeros(n, dtype),
+        r0=r0, u=jnp.zeros((n, 2), dtype), u_lo=jnp.zeros((n, 2), dtype),
+        theta=jnp.zeros(n, dtype), theta_lo=jnp.zeros(n, dtype),
         v=jnp.asarray(np.array([g.velocity for g in groups], float).reshape(n, 2), dtype),
         omega=jnp.asarray(np.array([g.spin for g in groups], float), dtype),
         radius=jnp.asarray(discs["radii"], dtype), mass=jnp.asarray(mass, dtype),
