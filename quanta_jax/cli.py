@@ -96,14 +96,16 @@ def main(argv=None) -> int:
 
     pl = sub.add_parser("plot", help="PNG of particles coloured by a field")
     pl.add_argument("file")
-    pl.add_argument("--field", default="speed",
-                    choices=["speed", "vx", "vy", "pressure", "density", "kind"])
+    from quanta_jax.plotting import FIELD_NAMES
+
+    pl.add_argument("--field", default="speed", choices=FIELD_NAMES)
     pl.add_argument("--frame", type=int, default=-1, help="frame index (negative from the end)")
     pl.add_argument("--out", help="PNG path (default next to the run file)")
     pl.set_defaults(fn=_plot)
 
     v = sub.add_parser("validate", help="run a validation against analytical/published values")
-    v.add_argument("name", help="poiseuille, poiseuille_quanta, hydrostatic")
+    v.add_argument("name", help="poiseuille, poiseuille_quanta, hydrostatic, cantilever, "
+                   "impact")
     v.add_argument("--tier", choices=["coarse", "full", "study"], default="full",
                    help="coarse: fast check; full: the stated resolution; study: cost table")
     v.add_argument("--precision", choices=["float32", "float64"], default="float32")

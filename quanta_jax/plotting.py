@@ -6,6 +6,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.collections import EllipseCollection  # noqa: E402
 
 _FIELDS = {
     "speed": ("speed [m/s]", lambda d, k: np.linalg.norm(d.v[k], axis=-1)),
@@ -13,18 +14,37 @@ _FIELDS = {
     "vy": ("v_y [m/s]", lambda d, k: d.v[k][:, 1]),
     "pressure": ("pressure [Pa]", lambda d, k: d.p[k]),
     "density": ("density [kg/m^3]", lambda d, k: d.rho[k]),
-    "kind": ("kind (0 fluid, 1 wall)", lambda d, k: d.kind.astype(float)),
+    "kind": ("kind", lambda d, k: d.kind.astype(float)),
+    "uy": ("displacement u_y [m]", lambda d, k: d.fields["u"][k][:, 1]),
+    "ux": ("displacement u_x [m]", lambda d, k: d.fields["u"][k][:, 0]),
+    "stress_xx": ("disc stress sigma_xx [Pa]", lambda d, k: d.fields["stress"][k][:, 0]),
+    "stress_yy": ("disc stress sigma_yy [Pa]", lambda d, k: d.fields["stress"][k][:, 1]),
 }
+FIELD_NAMES = list(_FIELDS)
 
 
 def plot_frame(data, frame: int, field: str, out):
+    """Particles (discs drawn at their radius) coloured by ``field`` at ``frame``."""
     label, get = _FIELDS[field]
+    needs = {"pressure": data.p, "density": data.rho}.get(field, 0)
+    if needs is None or (field in ("ux", "uy", "stress_xx", "stress_yy")
+                         and "u" not in data.fields):
+        raise ValueError(f"field {field!r} is not in this run (a "
+                         f"{'disc' if data.rho is None else 'fluid'} run)")
     r = data.r[frame]
     vals = get(data, frame)
     fig, ax = plt.subplots(figsize=(7, 5), dpi=120)
     span = np.ptp(r, axis=0).max()
-    size = max(1.0, 4e4 / max(len(r), 1) * 0.05)
-    sc = ax.scatter(r[:, 0], r[:, 1], c=vals, s=size, cmap="viridis", linewidths=0)
+    if data.radius is not None:
+        d = 2 * data.radius
+        sc = EllipseCollection(d, d, np.zeros_like(d), units="xy", offsets=r,
+                               offset_transform=ax.transData, cmap="viridis")
+        sc.set_array(vals)
+        ax.add_collection(sc)
+        ax.autoscale_view()
+    else:
+        size = max(1.0, 4e4 / max(len(r), 1) * 0.05)
+        sc = ax.scatter(r[:, 0], r[:, 1], c=vals, s=size, cmap="viridis", linewidths=0)
     fig.colorbar(sc, ax=ax, label=label)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")

@@ -79,3 +79,27 @@ def test_console_script_help():
     r = subprocess.run([sys.executable, "-m", "quanta_jax.cli", "run", "--help"],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0 and "bundled case" in r.stdout
+
+
+def test_disc_run_file_has_bonds_stress_energy_and_plots(tmp_path):
+    from quanta_jax.cli import main
+    from quanta_jax.validation.cantilever import cantilever_scene
+
+    scene = cantilever_scene(rows=2).with_numerics(t_end=0.002, output_every=0.001)
+    path = tmp_path / "beam.toml"
+    path.write_text(scene.to_toml())
+    out = tmp_path / "beam.h5"
+    assert main(["run", str(path), "--out", str(out), "--no-progress"]) == 0
+    d = q.load(out)
+    n, nb = d.r.shape[1], len(d.fields["bond_intact"][0])
+    assert d.radius.shape == (n,) and nb > n  # square lattice: ~2 bonds per disc
+    for name in ("u", "theta", "omega", "force", "torque", "stress", "bond_force_n",
+                 "bond_moment"):
+        assert name in d.fields and np.all(np.isfinite(d.fields[name]))
+    assert d.fields["bond_intact"].all() and d.attrs["broken_tension"][-1] == 0
+    # the tip load is being ramped in: the beam bends down, work has been done on it
+    assert d.fields["u"][-1][:, 1].min() < 0 and d.attrs["energy_external_work"][-1] > 0
+    xdmf = out.with_suffix(".xdmf").read_text()
+    assert "frames/000002/stress" in xdmf and "bond_" not in xdmf
+    assert main(["plot", str(out), "--field", "uy", "--out", str(tmp_path / "u.png")]) == 0
+    assert (tmp_path / "u.png").stat().st_size > 1000

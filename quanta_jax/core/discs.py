@@ -84,7 +84,8 @@ class DiscState:
 
     ``r0`` reference positions and ``u`` displacements [m] (position = r0 + u); ``theta``
     rotation [rad, counter-clockwise]; ``u_lo``/``theta_lo`` the rounding residues of the
-    accumulated displacement and rotation (``quanta_jax.core.compensated``); ``v`` [m/s]; ``omega`` spin [rad/s]; ``radius`` [m];
+    accumulated displacement and rotation (``quanta_jax.core.compensated``); ``v`` [m/s];
+    ``omega`` spin [rad/s]; ``radius`` [m];
     ``mass`` [kg]; ``inertia`` [kg m^2]; ``kind`` (:class:`DiscKind`); ``material`` index;
     ``force``/``torque`` the last evaluated totals (contacts, bonds, loads, damping; on fixed
     and prescribed discs these are the reactions), ``t`` [s], ``step``.

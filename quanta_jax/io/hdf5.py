@@ -5,7 +5,8 @@ Layout (all numpy-readable with h5py)::
     /                attrs: quanta_jax_version, scene_name, status, message
     /scene           attrs: toml (the scene as TOML text), and each numerics field
     /params/<leaf>   the parameter pytree
-    /particles/      kind, material, mass, id (constant over the run)
+    /particles/      kind, material, mass, id (constant over the run); discs also radius and
+                     the bond list bond_i, bond_j (frames hold bond_intact etc. per bond)
     /frames/NNNNNN/  r, v and the family's fields (fluid: rho, p; discs: u, theta, omega,
                      force, torque, stress, bond state); attrs t, step, energy terms
     /last_good/      the last state known to be good, written when a run goes unstable
@@ -57,6 +58,10 @@ class RunWriter:
         part.create_dataset("kind", data=_np(state.kind))
         part.create_dataset("material", data=_np(state.material))
         part.create_dataset("mass", data=_np(state.mass))
+        if hasattr(state, "radius"):
+            part.create_dataset("radius", data=_np(state.radius))
+            part.create_dataset("bond_i", data=_np(state.bonds.i))
+            part.create_dataset("bond_j", data=_np(state.bonds.j))
         part.create_dataset("id", data=np.arange(state.n, dtype=np.int64))
         self.f.create_group("frames")
         self.frames = []
@@ -126,6 +131,7 @@ class RunData:
     kind: np.ndarray  # (N,)
     material: np.ndarray
     mass: np.ndarray
+    radius: Optional[np.ndarray]  # discs
     params: dict
     log: dict
     last_good: Optional[dict]
@@ -171,4 +177,5 @@ def load(path) -> RunData:
             fields=fields, attrs=attrs,
             kind=f["particles/kind"][()], material=f["particles/material"][()],
             mass=f["particles/mass"][()],
+            radius=f["particles/radius"][()] if "particles/radius" in f else None,
             params={k: f["params"][k][()] for k in f["params"]}, log=log, last_good=lg)

@@ -17,8 +17,8 @@ from quanta_jax.scenes.derived import (
     scene_time_step_limits,
     wall_layers_needed,
 )
-from quanta_jax.scenes.geometry import SIDES
 from quanta_jax.scenes.field_checks import _did_you_mean, _is_box, _is_pair
+from quanta_jax.scenes.geometry import SIDES
 from quanta_jax.scenes.model import Scene
 from quanta_jax.scenes.validate_solid import validate_solid
 

@@ -48,6 +48,9 @@ def _solid_materials(scene, add):
             if not 0 <= getattr(m, name) < 1:
                 add(f"{f}.{name}", f"is a critical-damping ratio and must lie in [0, 1), got "
                     f"{getattr(m, name)}.")
+            if getattr(m, name) > 0 and "contact_dashpots" not in scene.effects:
+                add(f"{f}.{name}", f"= {getattr(m, name)} is set but 'contact_dashpots' is not "
+                    "in effects: add it, or the dashpot is ignored.")
         if not 0 <= m.moment_contribution <= 1:
             add(f"{f}.moment_contribution", f"beta_bar must lie in [0, 1], got "
                 f"{m.moment_contribution}.")
@@ -149,7 +152,8 @@ def _loads(scene, add, discs):
     for k, load in enumerate(scene.loads):
         f = f"loads[{k}] ({load.name})"
         if load.group not in names:
-            add(f"{f}.group", f"{load.group!r} is not a disc group.{_did_you_mean(load.group, names)}")
+            add(f"{f}.group",
+                f"{load.group!r} is not a disc group.{_did_you_mean(load.group, names)}")
             continue
         if not _is_pair(load.force):
             add(f"{f}.force", f"must be [fx, fy] in N, got {load.force!r}.")

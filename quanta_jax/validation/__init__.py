@@ -3,11 +3,15 @@
 Each entry of ``VALIDATIONS`` is ``fn(tier, precision) -> bool`` and prints its table;
 ``quanta validate NAME --tier coarse|full|study`` calls it.
 """
+from quanta_jax.validation.cantilever import validate_cantilever
 from quanta_jax.validation.hydrostatic import validate_hydrostatic
+from quanta_jax.validation.impact import validate_impact
 from quanta_jax.validation.poiseuille import validate_poiseuille, validate_poiseuille_quanta
 
 VALIDATIONS = {
     "poiseuille": validate_poiseuille,
     "poiseuille_quanta": validate_poiseuille_quanta,
     "hydrostatic": validate_hydrostatic,
+    "cantilever": validate_cantilever,
+    "impact": validate_impact,
 }

@@ -1,0 +1,74 @@
+"""Bad disc scenes are refused before compute, each problem naming the field and the fix."""
+import dataclasses
+
+import pytest
+
+from quanta_jax.scenes.model import Scene
+from quanta_jax.scenes.validate import SceneError, validate
+from quanta_jax.validation.cantilever import cantilever_scene
+
+BASE = cantilever_scene(rows=2)
+
+
+def _solid(**kw):
+    return BASE.replace(solids=(dataclasses.replace(BASE.solids[0], **kw),))
+
+
+def _disc(i, **kw):
+    ds = list(BASE.discs)
+    ds[i] = dataclasses.replace(ds[i], **kw)
+    return BASE.replace(discs=tuple(ds))
+
+
+CASES = {
+    "fluid effect on discs": (BASE.replace(effects=BASE.effects + ("pressure",)),
+                              "effects[3]", "fluid"),
+    "unknown disc effect": (BASE.replace(effects=("paralel_bonds", "point_loads",
+                                                  "viscous_damping")),
+                            "effects[0]", "parallel_bonds"),
+    "two bond models": (BASE.replace(effects=BASE.effects + ("contact_bonds",)),
+                        "effects", "one bond model"),
+    "negative bond modulus": (_solid(bond_modulus=-1.0), "bond_modulus", ">= 0"),
+    "bond modulus zero with bonds": (_solid(bond_modulus=0.0), "effects", "bond_modulus"),
+    "unknown solid": (_disc(0, material="stel"), "discs[0] (beam).material", "steel"),
+    "unknown packing": (_disc(0, packing="cubic"), "discs[0] (beam).packing", "square"),
+    "two placements": (_disc(0, positions=((0.0, 0.0),), radii=(1e-3,)), "discs[0] (beam)",
+                       "exactly one placement"),
+    "missing specimen file": (_disc(0, packing=None, box=None, radius=None,
+                                    file="no_such_specimen.h5"), "discs[0] (beam).file",
+                              "genesis"),
+    "bad kind": (_disc(1, kind="clamped"), "discs[1] (clamp).kind", "fixed"),
+    "load on unknown group": (BASE.replace(loads=(dataclasses.replace(
+        BASE.loads[0], group="bean"),)), "loads[0] (tip).group", "beam"),
+    "load region selects nothing": (BASE.replace(loads=(dataclasses.replace(
+        BASE.loads[0], region=((1.0, 1.0), (2.0, 2.0))),)), "loads[0] (tip).region",
+        "widen"),
+    "damping listed but zero": (BASE.replace(viscous_damping=0.0), "viscous_damping",
+                                "set it"),
+    "dashpot ratio without effect": (_solid(normal_damping=0.2), "normal_damping",
+                                     "contact_dashpots"),
+    "discs outside domain": (BASE.replace(domain=dataclasses.replace(BASE.domain,
+                                                                     hi=(0.1, 0.02))),
+                             "domain", "outside the domain"),
+    "time step above critical": (BASE.with_numerics(dt=1e-5), "numerics.dt",
+                                 "critical disc time step"),
+    "coincident discs": (BASE.replace(discs=BASE.discs + (dataclasses.replace(
+        BASE.discs[0], name="copy"),)), "discs", "overlap"),
+    "fluid and discs together": (BASE.replace(groups=(object(),)), "discs", "coupling"),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_invalid_disc_scene_names_field_and_fix(name):
+    scene, field, hint = CASES[name]
+    with pytest.raises(SceneError) as err:
+        validate(scene)
+    text = str(err.value)
+    assert field in text, text
+    assert hint in text, text
+
+
+def test_disc_scene_toml_round_trip():
+    text = BASE.to_toml()
+    assert Scene.from_toml(text) == BASE
+    validate(Scene.from_toml(text))
