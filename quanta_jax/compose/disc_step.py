@@ -26,7 +26,7 @@ import jax.numpy as jnp
 from jax import lax
 from jax.ops import segment_sum
 
-from quanta_jax.core.compensated import compensated_add, compensated_difference
+from quanta_jax.core.compensated import compensated_add
 from quanta_jax.core.discs import DiscKind
 from quanta_jax.core.neighbours import NeighbourFns
 from quanta_jax.core.space import Domain
@@ -73,18 +73,9 @@ class Evaluation:
     contacts: object
     losses: dict  # per-step losses (friction, dashpot, breakage) and damping force
     strain: dict  # strain energy now, by source
-    pair_stress: jnp.ndarray  # (N, 2, 2) sum of (x_c - x_i) (x) f_c over contacts and bonds
+    pair_stress: Optional[jnp.ndarray]  # (N, 2, 2) sum of (x_c - x_i) (x) f_c (with_stress)
     bond_loads: Optional[tuple]  # (F_n, F_s, M) per bond
     contact_force: Optional[jnp.ndarray]  # (P, 2) force on i per neighbour slot
-
-
-def _gather(model: DiscModel, state, i, j):
-    """Pair quantities for index arrays i, j (padding index N maps to disc 0, masked later)."""
-    n = state.n
-    ii, jj = jnp.minimum(i, n - 1), jnp.minimum(j, n - 1)
-    du = compensated_difference(state.u, state.u_lo, ii, jj)
-    d = model.domain.displacement(state.r0[jj] - state.r0[ii] + du, jnp.zeros(2, du.dtype))
-    return ii, jj, d
 
 
 def _scatter(n, i, j, to_i, to_j):
@@ -95,14 +86,17 @@ def _dyad(a, b):
     return a[..., :, None] * b[..., None, :]
 
 
-def _bond_terms(model: DiscModel, state, params):
+def _bond_terms(model: DiscModel, state, params, with_stress):
     b = state.bonds
     P = params
-    ri, rj = state.radius[b.i], state.radius[b.j]
     m = b.material
-    du = compensated_difference(state.u, state.u_lo, b.i, b.j)
-    theta = state.theta + state.theta_lo
-    deform = bond_deformation(b.d0, du, ri, rj, theta[b.i], theta[b.j])
+    # one gather per side (many small gathers cost more than one wide one)
+    packed = jnp.concatenate([state.u, state.u_lo, state.theta[:, None],
+                              state.theta_lo[:, None], state.radius[:, None]], 1)
+    pi, pj = packed[b.i], packed[b.j]
+    du = (pj[:, 0:2] - pi[:, 0:2]) + (pj[:, 2:4] - pi[:, 2:4])  # compensated difference
+    ri, rj = pi[:, 6], pj[:, 6]
+    deform = bond_deformation(b.d0, du, ri, rj, pi[:, 4] + pi[:, 5], pj[:, 4] + pj[:, 5])
     if model.bond_effect == "parallel_bonds":
         r_stiff, r_strength = bond_radii(ri, rj, P.bond_radius_multiplier[m], model.radius_rule)
         stiff = parallel_bond_stiffness(P.bond_modulus[m], P.bond_stiffness_ratio[m], ri, rj,
@@ -127,12 +121,13 @@ def _bond_terms(model: DiscModel, state, params):
                           broken_step=jnp.where(breaking, state.step, b.broken_step))
     force_i = force_i * keep[:, None]
     ti, tj = ti * keep, tj * keep
-    n = deform[3]
-    stress_i = _dyad(ri[:, None] * n, force_i)
-    stress_j = _dyad(rj[:, None] * n, force_i)  # (-R_j n) (x) (-f_i)
+    to_i, to_j = [force_i, ti[:, None]], [-force_i, tj[:, None]]
+    if with_stress:
+        n = deform[3]
+        to_i.append(_dyad(ri[:, None] * n, force_i).reshape(-1, 4))
+        to_j.append(_dyad(rj[:, None] * n, force_i).reshape(-1, 4))  # (-R_j n) (x) (-f_i)
     loads = tuple(x * keep for x in loads)
-    terms = (jnp.concatenate([force_i, ti[:, None], stress_i.reshape(-1, 4)], 1),
-             jnp.concatenate([-force_i, tj[:, None], stress_j.reshape(-1, 4)], 1))
+    terms = (jnp.concatenate(to_i, 1), jnp.concatenate(to_j, 1))
     return (terms, new_bonds, jnp.sum(energy * keep), jnp.sum(energy * breaking), loads)
 
 
@@ -143,33 +138,45 @@ def bonded_slots(bonds, slot_key, n):
     return (bkey[pos] == slot_key) & bonds.intact[pos]
 
 
-def _contact_terms(model: DiscModel, state, nbrs, params, v, omega, v_now, omega_now):
+def _contact_terms(model: DiscModel, state, nbrs, params, v, omega, v_now, omega_now,
+                   with_stress):
     P, n = params, state.n
     i, j = nbrs.idx[0], nbrs.idx[1]
     valid = i < n
-    ii, jj, d = _gather(model, state, i, j)
+    ii, jj = jnp.minimum(i, n - 1), jnp.minimum(j, n - 1)
+    dtype = state.u.dtype
+    dashpots = model.has("contact_dashpots")
+    # one gather per side of everything a contact needs (many small gathers cost more)
+    cols = [state.r0, state.u, state.u_lo, v, omega[:, None], v_now, omega_now[:, None],
+            state.radius[:, None], state.material[:, None].astype(dtype)]
+    if dashpots:
+        # a fixed or prescribed partner acts as infinitely heavy
+        free = state.kind == DiscKind.FREE
+        cols += [jnp.where(free, 1.0 / state.mass, 0.0)[:, None],
+                 jnp.where(free, 1.0 / state.inertia, 0.0)[:, None]]
+    packed = jnp.concatenate(cols, 1)
+    a, b = packed[ii], packed[jj]
+    du = (b[:, 2:4] - a[:, 2:4]) + (b[:, 4:6] - a[:, 4:6])  # compensated difference
+    d = model.domain.displacement(b[:, 0:2] - a[:, 0:2] + du, jnp.zeros(2, dtype))
     d = jnp.where(valid[:, None], d, jnp.ones_like(d))  # padding: far apart, no NaN
-    ri, rj = state.radius[ii], state.radius[jj]
-    mi = state.material[ii]
+    ri, rj = a[:, 12], b[:, 12]
+    mi = a[:, 13].astype(jnp.int32)
     stiff = contact_stiffness(P.contact_modulus[mi], P.contact_stiffness_ratio[mi], ri, rj,
                               model.thickness)
     dashpot = None
-    if model.has("contact_dashpots"):
+    if dashpots:
         with jax.named_scope("contact_dashpots"):
-            # a fixed or prescribed partner acts as infinitely heavy
-            inv_m = jnp.where(state.kind == DiscKind.FREE, 1.0 / state.mass, 0.0)
-            inv_i = jnp.where(state.kind == DiscKind.FREE, 1.0 / state.inertia, 0.0)
-            sum_n = inv_m[ii] + inv_m[jj]
-            sum_t = sum_n + ri**2 * inv_i[ii] + rj**2 * inv_i[jj]
+            sum_n = a[:, 14] + b[:, 14]
+            sum_t = sum_n + ri**2 * a[:, 15] + rj**2 * b[:, 15]
             # two immovable discs: no dashpot (and no division by zero)
             m_n = jnp.where(sum_n > 0, 1.0 / jnp.where(sum_n > 0, sum_n, 1.0), 0.0)
             m_t = jnp.where(sum_t > 0, 1.0 / jnp.where(sum_t > 0, sum_t, 1.0), 0.0)
             dashpot = (2.0 * P.normal_damping[mi] * jnp.sqrt(m_n * stiff[0]),
                        2.0 * P.shear_damping[mi] * jnp.sqrt(m_t * stiff[1]))
-    v_rel = v[jj] - v[ii]
-    spin = omega[ii] * ri + omega[jj] * rj
-    v_rel_now = v_now[jj] - v_now[ii]
-    spin_now = omega_now[ii] * ri + omega_now[jj] * rj
+    v_rel = b[:, 6:8] - a[:, 6:8]
+    spin = a[:, 8] * ri + b[:, 8] * rj
+    v_rel_now = b[:, 9:11] - a[:, 9:11]
+    spin_now = a[:, 11] * ri + b[:, 11] * rj
     force_i, ti, tj, fs, touching, (strain, fric, power) = linear_contact_forces(
         d, v_rel, spin, ri, rj, state.contacts.shear_force, stiff, P.friction[mi],
         jnp.asarray(model.dt, d.dtype), dashpot, v_rel_now, spin_now)
@@ -179,19 +186,20 @@ def _contact_terms(model: DiscModel, state, nbrs, params, v, omega, v_now, omega
         active = active & ~bonded_slots(state.bonds, state.contacts.key, n)
     act = active.astype(d.dtype)
     force_i, ti, tj = force_i * act[:, None], ti * act, tj * act
-    nrm = d / jnp.sqrt(jnp.sum(d * d, -1))[:, None]
-    stress_i = _dyad(ri[:, None] * nrm, force_i)
-    stress_j = _dyad(rj[:, None] * nrm, force_i)
-    terms = (jnp.concatenate([force_i, ti[:, None], stress_i.reshape(-1, 4)], 1),
-             jnp.concatenate([-force_i, tj[:, None], stress_j.reshape(-1, 4)], 1))
+    to_i = [force_i, ti[:, None]]
+    to_j = [-force_i, tj[:, None]]
+    if with_stress:
+        nrm = d / jnp.sqrt(jnp.sum(d * d, -1))[:, None]
+        to_i.append(_dyad(ri[:, None] * nrm, force_i).reshape(-1, 4))
+        to_j.append(_dyad(rj[:, None] * nrm, force_i).reshape(-1, 4))
     contacts = state.contacts.replace(shear_force=fs * act)
-    dt = model.dt
-    return (terms, contacts, jnp.sum(strain * act), jnp.sum(fric * valid),
-            jnp.sum(power * act) * dt, force_i)
+    return ((jnp.concatenate(to_i, 1), jnp.concatenate(to_j, 1)), contacts,
+            jnp.sum(strain * act), jnp.sum(fric * valid), jnp.sum(power * act) * model.dt,
+            force_i)
 
 
 def evaluate_forces(model: DiscModel, state, nbrs, params, v, omega, v_now=None,
-                    omega_now=None) -> Evaluation:
+                    omega_now=None, with_stress: bool = False) -> Evaluation:
     """Forces and torques on every disc at ``state``'s configuration.
 
     ``v``, ``omega``: the velocities over the last step (the half-step ones inside a step),
@@ -202,27 +210,29 @@ def evaluate_forces(model: DiscModel, state, nbrs, params, v, omega, v_now=None,
     steps per contact with it, 0.0x % with the prediction)."""
     v_now = v if v_now is None else v_now
     omega_now = omega if omega_now is None else omega_now
+    width = 7 if with_stress else 3  # fx, fy, torque (, stress sum 2 x 2 for output)
     n, dtype = state.n, state.u.dtype
     sp = params
     zero = jnp.zeros((), dtype)
-    total = jnp.zeros((n, 7), dtype)  # fx, fy, torque, stress (4)
+    total = jnp.zeros((n, width), dtype)
     losses = {"friction": zero, "dashpot": zero, "breakage": zero}
     strain = {"bond": zero, "contact": zero}
     bonds, contacts, bond_loads, contact_force = state.bonds, state.contacts, None, None
     if model.bond_effect is not None:
         with jax.named_scope(model.bond_effect):
-            (ti, tj), bonds, u_bond, released, bond_loads = _bond_terms(model, state, sp)
+            (ti, tj), bonds, u_bond, released, bond_loads = _bond_terms(model, state, sp,
+                                                                        with_stress)
             total = total + _scatter(n, state.bonds.i, state.bonds.j, ti, tj)
             strain["bond"], losses["breakage"] = u_bond, released
     if model.has("linear_contact"):
         with jax.named_scope("linear_contact"):
             (ti, tj), contacts, u_c, fric, dash, contact_force = _contact_terms(
-                model, state, nbrs, sp, v, omega, v_now, omega_now)
+                model, state, nbrs, sp, v, omega, v_now, omega_now, with_stress)
             # padding slots carry index n: segment_sum drops them
             total = total + _scatter(n, nbrs.idx[0], nbrs.idx[1], ti, tj)
             strain["contact"], losses["friction"], losses["dashpot"] = u_c, fric, dash
     force, torque = total[:, :2], total[:, 2]
-    pair_stress = total[:, 3:].reshape(n, 2, 2)
+    pair_stress = total[:, 3:].reshape(n, 2, 2) if with_stress else None
     # loads act on free discs only, so a fixed or prescribed disc's force is its reaction
     free = state.kind == DiscKind.FREE
     if model.has("point_loads"):

@@ -5,7 +5,8 @@ A disc's displacement grows by v dt each step.  In float32 an increment of 4e-9 
 displacement of 4.5e-4 m (ulp 3e-11 m) loses ~1 % of itself every step; the lost parts walk
 randomly and heat an undamped bonded lattice (measured: +1.2 % energy over 1e5 steps).
 Keeping the rounding error in a second array (hi + lo) makes the accumulated displacement
-as accurate as float64 (measured: the drift vanishes), and pair differences use both parts.
+as accurate as float64 (measured: the drift vanishes).  Pair differences use both parts:
+(hi_j - hi_i) + (lo_j - lo_i), where the hi parts of nearby values subtract exactly.
 """
 from __future__ import annotations
 
@@ -20,7 +21,3 @@ def compensated_add(hi, lo, increment):
     new_hi = s + lo
     return new_hi, lo - (new_hi - s)
 
-
-def compensated_difference(hi, lo, i, j):
-    """(x_j - x_i) from split values: the hi parts of nearby values subtract exactly."""
-    return (hi[j] - hi[i]) + (lo[j] - lo[i])

@@ -89,7 +89,7 @@ def initial_disc_state(scene: Scene, discs: dict, bonds: np.ndarray, dtype) -> D
 def disc_frame_fields(model: DiscModel, state, nbrs, params) -> dict:
     """Arrays of one output frame: kinematics, forces, per-disc stress, bond state,
     contact forces (per neighbour slot, with the pair), energy budget terms."""
-    ev = evaluate_forces(model, state, nbrs, params, state.v, state.omega)
+    ev = evaluate_forces(model, state, nbrs, params, state.v, state.omega, with_stress=True)
     area = math.pi * state.radius**2 * model.thickness
     sig = ev.pair_stress / area[:, None, None]
     sym = 0.5 * (sig[:, 0, 1] + sig[:, 1, 0])
