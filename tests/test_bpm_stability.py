@@ -6,50 +6,21 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from quanta_jax.compose.disc_step import energy_budget
 from quanta_jax.driver.simulation import prepare
 from quanta_jax.lab.rollout import rollout
-from quanta_jax.scenes.model import DiscGroup, Numerics, Scene, SceneDomain, Solid
+from quanta_jax.scenes.model import DiscGroup
 from quanta_jax.scenes.validate import SceneError
-
-R, NX, NY, E_BAR, RHO = 1e-3, 20, 2, 70e9, 2650.0
-
-
-def bar_scene(**numerics):
-    num = dict(t_end=1.0, output_every=1.0) | numerics
-    return Scene(
-        name="free_bar", domain=SceneDomain((-0.01, -0.01), (0.05, 0.02)),
-        effects=("parallel_bonds",),
-        solids=(Solid("rock", RHO, bond_modulus=E_BAR, bond_stiffness_ratio=2.5),),
-        discs=(DiscGroup("bar", "rock", packing="square",
-                         box=((0.0, 0.0), (NX * 2 * R, NY * 2 * R)), radius=R),),
-        numerics=Numerics(**num))
-
-
-def total_energy(sim):
-    return lambda s, n, p: {"E": energy_budget(sim.model, s, n, p)["total"]}
+from quanta_jax.validation.energy import NY, R, bar_scene, measure_energy, total_energy
 
 
 @pytest.mark.parametrize("precision", ["float32", "float64"])
 def test_undamped_bar_conserves_energy_over_1000_periods(precision):
-    """Free-free bar set vibrating axially and in bending at the default time step:
-    total energy within 0.5 % for 1000 periods of the axial mode, no drift."""
-    sim = prepare(bar_scene(precision=precision))
-    length = NX * 2 * R
-    x = np.asarray(sim.state.r0)
-    v = np.zeros_like(x)
-    v[:, 0] = 0.2 * (x[:, 0] - length / 2) / length
-    v[:, 1] = 0.05 * np.sin(np.pi * x[:, 0] / length)
-    start = sim.state.replace(v=jnp.asarray(v, sim.state.v.dtype))
-    # axial mode 1 of a free-free bar: c / 2L, with the lattice's E = E_bar, rho pi / 4
-    period = 2 * length / np.sqrt(E_BAR / (RHO * np.pi / 4))
-    n = int(1000 * period / sim.dt)
-    _, _, obs = rollout(sim, n, total_energy(sim), state=start)
-    e0 = float(total_energy(sim)(start, None, sim.params)["E"])
-    deviation = np.max(np.abs(obs["E"] - e0)) / e0
-    drift = abs(obs["E"][-1000:].mean() - obs["E"][:1000].mean()) / e0
-    assert deviation < 0.005, f"energy deviation {100 * deviation:.3f} %"
-    assert drift < 0.001, f"energy drift {100 * drift:.4f} %"
+    """Free-free bar vibrating at the default time step (validation.energy): total energy
+    within 0.5 % for 1000 periods of the axial mode, no drift (measured: 0.084 % swing,
+    0.0002 % drift in both precisions)."""
+    m = measure_energy(precision, periods=1000)
+    assert m["deviation"] < 0.005, f"energy deviation {100 * m['deviation']:.3f} %"
+    assert m["drift"] < 0.001, f"energy drift {100 * m['drift']:.4f} %"
 
 
 def test_stiff_bonds_stable_at_0_9_critical_step():

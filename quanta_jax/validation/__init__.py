@@ -4,6 +4,7 @@ Each entry of ``VALIDATIONS`` is ``fn(tier, precision) -> bool`` and prints its 
 ``quanta validate NAME --tier coarse|full|study`` calls it.
 """
 from quanta_jax.validation.cantilever import validate_cantilever
+from quanta_jax.validation.energy import validate_energy
 from quanta_jax.validation.hydrostatic import validate_hydrostatic
 from quanta_jax.validation.impact import validate_impact
 from quanta_jax.validation.poiseuille import validate_poiseuille, validate_poiseuille_quanta
@@ -14,4 +15,5 @@ VALIDATIONS = {
     "hydrostatic": validate_hydrostatic,
     "cantilever": validate_cantilever,
     "impact": validate_impact,
+    "energy": validate_energy,
 }
