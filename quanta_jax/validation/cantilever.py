@@ -17,6 +17,7 @@ import numpy as np
 
 from quanta_jax.driver.run import run
 from quanta_jax.scenes.cases import load_case
+from quanta_jax.validation.figures import error_vs_time
 
 LENGTH, HEIGHT, LOAD, MODULUS = 0.201, 0.006, 500.0, 210e9
 
@@ -70,12 +71,18 @@ def validate_cantilever(tier: str = "full", precision: str = "float32") -> bool:
           f"Timoshenko {timoshenko_tip() * 1e3:.5f} mm; QUANTA 0.336 mm (-6.2 %)")
     print(f"{'rows':>4} {'discs':>6} {'steps':>7} {'dt [s]':>9} {'tip [mm]':>9} {'err %':>7} "
           f"{'KE/U':>8} {'wall s':>7}  precision")
-    ok = True
+    ok, points = True, []
     for n in rows:
         m = measure_cantilever(n, precision)
         ok &= abs(m["error"]) <= 0.01
+        points.append((f"{n} rows", m["wall"], 100 * m["error"]))
         print(f"{n:4d} {m['discs']:6d} {m['steps']:7d} {m['dt']:9.3e} "
               f"{m['deflection'] * 1e3:9.5f} {100 * m['error']:7.3f} {m['kinetic_ratio']:8.1e} "
               f"{m['wall']:7.1f}  {m['precision']}")
+    if tier == "study":
+        fig = error_vs_time(points, f"out/cantilever_study_{precision}.png",
+                            f"cantilever tip deflection vs Euler-Bernoulli, {precision}",
+                            "|error| [%]")
+        print(f"figure: {fig}")
     print("goal: within 1 % of Euler-Bernoulli:", "met" if ok else "MISSED")
     return ok
