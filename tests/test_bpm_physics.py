@@ -89,3 +89,11 @@ def test_contact_no_tension_and_coulomb_cap():
     np.testing.assert_allclose(loss[0], 0.5 * 0.5 * fn * slide - (0.5 * fn) ** 2 / (2 * ks),
                                rtol=1e-12)
     assert float(loss[0]) > 0
+
+
+def test_pfc5_shear_strength_grows_with_compression():
+    c, phi = 10e6, np.radians(30.0)
+    np.testing.assert_allclose(brk.frictional_shear_strength(c, -5e6, phi),
+                               c + 5e6 * np.tan(phi), rtol=1e-12)
+    np.testing.assert_allclose(brk.frictional_shear_strength(c, -5e6, 0.0), c)  # P&C 2004
+    assert float(brk.frictional_shear_strength(c, 1e9, phi)) == 0.0

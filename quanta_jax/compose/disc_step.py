@@ -105,7 +105,9 @@ def _bond_terms(model: DiscModel, state, params, with_stress):
         sigma, tau = parallel_bond_stresses(loads, r_strength, P.moment_contribution[m],
                                             model.thickness)
         t_str = brk.bond_strengths(P.tensile_strength[m], P.tensile_strength_std[m], b.z_tension)
-        s_str = brk.bond_strengths(P.shear_strength[m], P.shear_strength_std[m], b.z_shear)
+        cohesion = brk.bond_strengths(P.shear_strength[m], P.shear_strength_std[m], b.z_shear)
+        s_str = brk.frictional_shear_strength(
+            cohesion, loads[0] / (2.0 * r_strength * model.thickness), P.bond_friction_angle[m])
     else:  # contact bond: the contact springs, carrying tension, no moment
         kn, ks = contact_stiffness(P.contact_modulus[m], P.contact_stiffness_ratio[m], ri, rj,
                                    model.thickness)

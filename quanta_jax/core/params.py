@@ -47,7 +47,8 @@ class SolidParams:
       bond_modulus E_bar [Pa], bond_stiffness_ratio k_bar_n/k_bar_s,
       bond_radius_multiplier lambda_bar, tensile_strength / tensile_strength_std
       sigma_bar_c [Pa], shear_strength / shear_strength_std tau_bar_c [Pa],
-      moment_contribution beta_bar.
+      moment_contribution beta_bar, bond_friction_angle phi_bar [rad] (PFC 5 shear strength
+      c_bar - sigma_bar tan phi_bar with c_bar = shear_strength; 0 gives P&C 2004).
     Contact bond: contact_bond_normal_strength / contact_bond_shear_strength [N].
     Damping (scalars): local_damping alpha (Cundall), viscous_damping c [1/s]
     (mass-proportional, force -c m v and torque -c I omega).
@@ -69,6 +70,7 @@ class SolidParams:
     shear_strength: jnp.ndarray
     shear_strength_std: jnp.ndarray
     moment_contribution: jnp.ndarray
+    bond_friction_angle: jnp.ndarray
     contact_bond_normal_strength: jnp.ndarray
     contact_bond_shear_strength: jnp.ndarray
     local_damping: jnp.ndarray

@@ -44,6 +44,7 @@ def solid_params(scene: Scene, discs: dict, dtype) -> SolidParams:
             "tensile_strength", "tensile_strength_std", "shear_strength", "shear_strength_std",
             "moment_contribution", "contact_bond_normal_strength",
             "contact_bond_shear_strength")},
+        bond_friction_angle=arr([math.radians(m.bond_friction_angle) for m in scene.solids]),
         local_damping=arr(scene.local_damping), viscous_damping=arr(scene.viscous_damping),
         body_force=arr(scene.body_force), body_force_ramp=arr(scene.body_force_ramp),
         load_force=arr(force), load_moment=arr(moment), point_load_ramp=arr(scene.load_ramp))

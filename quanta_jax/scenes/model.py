@@ -68,7 +68,9 @@ class Solid:
     ``friction`` mu, ``normal_damping``/``shear_damping`` dashpot critical-damping ratios.
     Parallel bond: ``bond_modulus`` E_bar [Pa], ``bond_stiffness_ratio`` k_bar_n/k_bar_s,
     ``bond_radius_multiplier`` lambda_bar, ``tensile_strength`` (+ ``_std``) sigma_bar_c
-    [Pa], ``shear_strength`` (+ ``_std``) tau_bar_c [Pa], ``moment_contribution`` beta_bar.
+    [Pa], ``shear_strength`` (+ ``_std``) tau_bar_c [Pa], ``moment_contribution`` beta_bar;
+    with ``bond_friction_angle`` phi_bar [deg] > 0 the shear strength is PFC 5's
+    c_bar - sigma_bar tan(phi_bar), ``shear_strength`` then being the cohesion c_bar.
     Contact bond: ``contact_bond_normal_strength``/``contact_bond_shear_strength`` [N].
     """
 
@@ -87,6 +89,7 @@ class Solid:
     shear_strength: float = math.inf
     shear_strength_std: float = 0.0
     moment_contribution: float = 1.0
+    bond_friction_angle: float = 0.0
     contact_bond_normal_strength: float = math.inf
     contact_bond_shear_strength: float = math.inf
 

@@ -51,6 +51,9 @@ def _solid_materials(scene, add):
             if getattr(m, name) > 0 and "contact_dashpots" not in scene.effects:
                 add(f"{f}.{name}", f"= {getattr(m, name)} is set but 'contact_dashpots' is not "
                     "in effects: add it, or the dashpot is ignored.")
+        if not 0 <= m.bond_friction_angle < 90:
+            add(f"{f}.bond_friction_angle", f"phi_bar must lie in [0, 90) degrees, got "
+                f"{m.bond_friction_angle}.")
         if not 0 <= m.moment_contribution <= 1:
             add(f"{f}.moment_contribution", f"beta_bar must lie in [0, 1], got "
                 f"{m.moment_contribution}.")
