@@ -49,16 +49,23 @@ def make_chunk(sim: Simulation):
     return jax.jit(chunk)
 
 
-def reallocate(sim: Simulation, start_state, end_state):
+def reallocate(sim: Simulation, start_state, end_state, old_capacity: int = 0):
     """A bigger neighbour buffer, sized from the end-of-chunk positions so a compressing
-    flow gets room for where it is going, and grown until the chunk's start fits too."""
+    flow gets room for where it is going, at least 25 % above ``old_capacity`` (a flow whose
+    pair count peaks inside the chunk needs more than either end), and grown until the
+    chunk's start fits too."""
     fns = sim.model.neighbours
     finite = bool(np.isfinite(np.asarray(end_state.r)).all())
     r_size = end_state.r if finite else start_state.r
-    for extra in range(0, 4 * MAX_REALLOCATIONS, 4):
+    extra = 0
+    for _ in range(MAX_REALLOCATIONS):
         nbrs = fns.allocate(r_size, extra_capacity=extra)
+        short = int(np.ceil(1.25 * old_capacity)) - nbrs.idx.shape[1]
+        if short > 0:
+            nbrs = fns.allocate(r_size, extra_capacity=extra + short)
         if not bool(fns.update(start_state.r, nbrs).did_buffer_overflow):
             return nbrs
+        old_capacity = nbrs.idx.shape[1]
     raise RuntimeError("neighbour list could not be reallocated to fit the particles")
 
 
@@ -129,7 +136,7 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
                 reallocations += 1
                 if reallocations > MAX_REALLOCATIONS * sim.n_chunks:
                     raise RuntimeError("neighbour buffer keeps overflowing")
-                bigger = reallocate(sim, state, new_state)
+                bigger = reallocate(sim, state, new_state, nbrs.idx.shape[1])
                 if sim.adapt is not None:
                     state = sim.adapt(state, nbrs, bigger)
                 nbrs = bigger
