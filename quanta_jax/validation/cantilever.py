@@ -6,7 +6,8 @@ length).  Euler-Bernoulli: delta = P L^3 / (3 E I), I = h^3 t / 12, t = 1 m: 0.3
 Timoshenko adds P L / (k G A) (k = 5/6, G = E / 2.66): +0.071 %.  A square packing with
 lambda_bar = 1 carries exactly E I (each row's bond bending stiffness is its own second
 moment), so the error measures span, load and clamp discretisation and the quasi-static
-settling.
+settling; the static linear solve of the same discrete model (``lab.static``) separates
+the two.
 """
 from __future__ import annotations
 
@@ -46,6 +47,20 @@ def cantilever_scene(rows: int = 6, precision: str = "float32"):
     ).with_numerics(precision=precision)
 
 
+def static_tip(rows: int = 6) -> float:
+    """Tip deflection of the same discrete model by a static linear solve (float64)."""
+    import jax
+
+    from quanta_jax.driver.simulation import prepare
+    from quanta_jax.lab.static import static_equilibrium
+
+    with jax.enable_x64(True):
+        sim = prepare(cantilever_scene(rows, "float64"))
+        u, _, _ = jax.jit(lambda p: static_equilibrium(sim, p))(sim.params)
+        tip = np.asarray(sim.state.r0[:, 0]) > LENGTH - HEIGHT / rows
+        return -float(np.mean(np.asarray(u)[tip, 1]))
+
+
 def measure_cantilever(rows: int = 6, precision: str = "float32") -> dict:
     scene = cantilever_scene(rows, precision)
     t0 = time.perf_counter()
@@ -70,15 +85,17 @@ def validate_cantilever(tier: str = "full", precision: str = "float32") -> bool:
     print(f"cantilever 201 x 6 mm, P = 500 N, E = 210 GPa: Euler-Bernoulli {eb * 1e3:.5f} mm, "
           f"Timoshenko {timoshenko_tip() * 1e3:.5f} mm; QUANTA 0.336 mm (-6.2 %)")
     print(f"{'rows':>4} {'discs':>6} {'steps':>7} {'dt [s]':>9} {'tip [mm]':>9} {'err %':>7} "
-          f"{'KE/U':>8} {'wall s':>7}  precision")
+          f"{'KE/U':>8} {'wall s':>7} {'static [mm]':>11} {'dyn-static %':>12}  precision")
     ok, points = True, []
     for n in rows:
         m = measure_cantilever(n, precision)
+        st = static_tip(n)
         ok &= abs(m["error"]) <= 0.01
         points.append((f"{n} rows", m["wall"], 100 * m["error"]))
         print(f"{n:4d} {m['discs']:6d} {m['steps']:7d} {m['dt']:9.3e} "
               f"{m['deflection'] * 1e3:9.5f} {100 * m['error']:7.3f} {m['kinetic_ratio']:8.1e} "
-              f"{m['wall']:7.1f}  {m['precision']}")
+              f"{m['wall']:7.1f} {st * 1e3:11.5f} {100 * (m['deflection'] / st - 1):12.3f}"
+              f"  {m['precision']}")
     if tier == "study":
         fig = error_vs_time(points, f"out/cantilever_study_{precision}.png",
                             f"cantilever tip deflection vs Euler-Bernoulli, {precision}",

@@ -1,0 +1,75 @@
+"""Static equilibrium of a bonded disc assembly by a linear solve (small strain).
+
+    K x = f,   K = -dF_int/dx at the reference configuration,
+
+x the displacements and rotations of the free discs (fixed and prescribed discs held at
+zero), F_int the bond forces and torques, f the point loads and gravity at full size.
+K is applied matrix-free as a Jacobian-vector product of the bond forces and the system is
+solved by preconditioned conjugate gradients (Jacobi, diagonal from the bond stiffnesses).
+``jax.scipy.sparse.linalg.cg`` is a ``lax.custom_linear_solve``, so gradients of the
+solution with respect to the parameters come from the implicit function theorem (one more
+solve with K), exact and without a time rollout.  Bonds only: contacts would need an active
+set.  Use float64: the beam systems are ill-conditioned (kappa ~ (L/d)^4).
+"""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from jax.ops import segment_sum
+
+from quanta_jax.compose.disc_step import evaluate_forces
+from quanta_jax.core.discs import DiscKind
+from quanta_jax.physics.bpm.parallel_bond import bond_radii, parallel_bond_stiffness
+
+
+def _internal(sim, params, x):
+    n = sim.state.n
+    s = sim.state.replace(u=x[:, :2], theta=x[:, 2], u_lo=jnp.zeros_like(sim.state.u),
+                          theta_lo=jnp.zeros_like(sim.state.theta))
+    bonds_only = sim.model.__class__(**{**sim.model.__dict__, "effects": (
+        sim.model.bond_effect,)})
+    zero_v = jnp.zeros((n, 2), x.dtype)
+    ev = evaluate_forces(bonds_only, s, None, params, zero_v, jnp.zeros(n, x.dtype))
+    return jnp.concatenate([ev.force, ev.torque[:, None]], 1)
+
+
+def _jacobi(sim, params):
+    b, st, m = sim.state.bonds, sim.state, sim.model
+    ri, rj = st.radius[b.i], st.radius[b.j]
+    r_stiff, _ = bond_radii(ri, rj, params.bond_radius_multiplier[b.material], m.radius_rule)
+    kn, ks, kt = parallel_bond_stiffness(params.bond_modulus[b.material],
+                                         params.bond_stiffness_ratio[b.material], ri, rj,
+                                         r_stiff, m.thickness)
+    per = lambda a, bb: segment_sum(jnp.concatenate([a, bb]),  # noqa: E731
+                                    jnp.concatenate([b.i, b.j]), num_segments=st.n)
+    tran = per(kn + ks, kn + ks)
+    rot = per(kt + ks * ri**2, kt + ks * rj**2)
+    return jnp.stack([tran, tran, rot], 1)
+
+
+def static_equilibrium(sim, params=None, tol: float = 1e-10, maxiter: int = 100_000):
+    """``(u (N, 2), theta (N,), info)`` of the loaded assembly at rest (bonds only)."""
+    if sim.model.bond_effect != "parallel_bonds" or sim.model.has("linear_contact"):
+        raise ValueError("static_equilibrium solves bonded assemblies without contacts: the "
+                         "scene needs 'parallel_bonds' and no 'linear_contact'")
+    params = sim.params if params is None else params
+    st = sim.state
+    n, dtype = st.n, st.u.dtype
+    free = (st.kind == DiscKind.FREE)[:, None].astype(dtype)
+    f = jnp.zeros((n, 3), dtype)
+    if sim.model.has("point_loads"):
+        f = f + jnp.concatenate([params.load_force, params.load_moment[:, None]], 1)
+    if sim.model.has("body_force"):
+        f = f.at[:, :2].add(st.mass[:, None] * params.body_force.astype(dtype))
+    f = f * free
+    x0 = jnp.zeros((n, 3), dtype)
+
+    def stiffness(v):
+        _, kv = jax.jvp(lambda x: _internal(sim, params, x), (x0,), (v * free,))
+        return -kv * free + v * (1.0 - free)
+
+    diag = jnp.where(free > 0, _jacobi(sim, params), 1.0)
+    x, _ = jax.scipy.sparse.linalg.cg(stiffness, f, tol=tol, maxiter=maxiter,
+                                      M=lambda r: r / diag)
+    residual = jnp.linalg.norm(stiffness(x) - f) / jnp.linalg.norm(f)
+    return x[:, :2], x[:, 2], {"relative_residual": residual}
