@@ -32,8 +32,9 @@ def test_kernel_derivative_matches_finite_difference_and_support(name):
 @pytest.mark.parametrize("name", list(KERNELS))
 def test_lattice_partition_of_unity_and_zero_gradient(name):
     k = KERNELS[name]
-    dx, h = 1.0, 1.3
-    g = np.arange(-6, 7) * dx
+    dx = 1.0
+    h = k.h_over_dx * dx  # each kernel at its usual resolution
+    g = np.arange(-8, 9) * dx
     X, Y = np.meshgrid(g, g)
     d = np.stack([X.ravel(), Y.ravel()], 1)
     r = np.linalg.norm(d, axis=1)
