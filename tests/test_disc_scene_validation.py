@@ -72,3 +72,12 @@ def test_disc_scene_toml_round_trip():
     text = BASE.to_toml()
     assert Scene.from_toml(text) == BASE
     validate(Scene.from_toml(text))
+
+
+def test_platen_faster_than_the_tunnelling_limit_is_refused():
+    platen = dataclasses.replace(BASE.discs[1], name="platen", kind="prescribed",
+                                 velocity=(0.0, 1e4), box=((0.0, 0.006), (0.201, 0.009)))
+    with pytest.raises(SceneError) as err:
+        validate(BASE.replace(discs=BASE.discs + (platen,)))
+    text = str(err.value)
+    assert "discs[2] (platen).velocity" in text and "tunnel" in text

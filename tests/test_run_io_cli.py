@@ -103,3 +103,28 @@ def test_disc_run_file_has_bonds_stress_energy_and_plots(tmp_path):
     assert "frames/000002/stress" in xdmf and "bond_" not in xdmf
     assert main(["plot", str(out), "--field", "uy", "--out", str(tmp_path / "u.png")]) == 0
     assert (tmp_path / "u.png").stat().st_size > 1000
+
+
+def test_disc_instability_names_step_discs_cause_and_keeps_last_good(tmp_path):
+    """A disc driven so hard that it crosses more than a fifth of its radius per step: the
+    run stops, names the step, the disc and the cause, and saves last_good."""
+    from quanta_jax.scenes.model import DiscGroup, Numerics, Scene, SceneDomain, Solid
+
+    scene = Scene(
+        name="rocket", domain=SceneDomain((-0.5, -0.5), (50.0, 0.5)),
+        effects=("linear_contact", "body_force"), body_force=(1e9, 0.0),
+        solids=(Solid("rock", 2650.0, contact_modulus=1e9),),
+        discs=(DiscGroup("floor", "rock", kind="fixed", positions=((0.0, -0.0201),),
+                         radii=(0.01,)),
+               DiscGroup("rocket", "rock", positions=((0.0, 0.0),), radii=(0.01,))),
+        numerics=Numerics(t_end=1e-3, output_every=1e-3))
+    out = tmp_path / "rocket.h5"
+    with pytest.raises(InstabilityError) as err:
+        q.run(scene, out=out, progress=False, log=None)
+    msg = str(err.value)
+    assert "unstable at step" in msg and "Worst discs: #1" in msg and "tunnelling" in msg
+    with h5py.File(out) as f:
+        assert f.attrs["status"] == "unstable"
+        assert f["last_good"].attrs["step"] < err.value.step
+        assert np.all(np.isfinite(f["last_good/u"][()]))
+        assert "bonds/intact" in f["last_good"] and "energy/damping" in f["last_good"]

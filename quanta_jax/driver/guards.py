@@ -29,11 +29,12 @@ def fluid_health(state, rest_density, domain):
 
 
 def disc_health(state, domain, max_speed):
-    """Per-disc badness: non-finite values, speed as a fraction of ``max_speed`` (the
-    speed at which a disc crosses a fifth of its radius in one step), escape."""
+    """Per-disc badness: non-finite values, speed of free discs as a fraction of
+    ``max_speed`` (the speed at which a disc crosses a fifth of its radius in one step and
+    contacts start to be missed), escape."""
     finite = (jnp.all(jnp.isfinite(state.u), -1) & jnp.all(jnp.isfinite(state.v), -1)
               & jnp.isfinite(state.theta) & jnp.isfinite(state.omega))
-    speed = jnp.sqrt(jnp.sum(state.v**2, -1))
+    speed = jnp.where(state.kind == 0, jnp.sqrt(jnp.sum(state.v**2, -1)), 0.0)
     return finite, speed / max_speed, domain.outside(state.r)
 
 
@@ -70,12 +71,16 @@ def _describe(sim, prev, state, finite, variation, escaped, bad):
     r = np.asarray(prev.r)
     rows = ", ".join(f"#{i} at ({r[i, 0]:.4g}, {r[i, 1]:.4g})" for i in worst)
     if sim.family == "discs":
-        if (variation > sim.max_variation).any():
+        fast = (variation > sim.max_variation).any()
+        if fast:
             what.append("discs moving more than a fifth of their radius per step")
-        cause = (f"time step {sim.dt:.3g} s too large for the bond/contact stiffness "
-                 f"(limits: {', '.join(f'{k} {v:.3g} s' for k, v in sim.limits.items())}): "
-                 "lower numerics.dt_safety or numerics.dt; or a platen/impact too fast for "
-                 "the contact stiffness")
+        if fast and finite.all():
+            cause = ("a disc so fast that contacts would be missed (tunnelling): lower the "
+                     "driving force, load or impact speed, or numerics.dt")
+        else:
+            cause = (f"time step {sim.dt:.3g} s too large for the bond/contact stiffness "
+                     f"(limits: {', '.join(f'{k} {v:.3g} s' for k, v in sim.limits.items())})"
+                     ": lower numerics.dt_safety or numerics.dt")
         msg = (f"run went unstable at step {step} (t = {float(state.t):.6g} s): "
                f"{'; '.join(what)}. Worst discs: {rows}. Likely cause: {cause}.")
         return msg, step, worst.tolist(), prev

@@ -23,6 +23,7 @@ from quanta_jax.scenes.field_checks import _did_you_mean, _is_box, _is_pair
 from quanta_jax.scenes.model import Scene
 
 MAX_DISCS = 46340  # contact keys i * N + j must fit in int32
+MAX_PRESCRIBED_STEP = 0.02  # radii a prescribed disc (platen) may move per step
 
 
 def _solid_materials(scene, add):
@@ -241,5 +242,18 @@ def validate_solid(scene: Scene, add) -> None:
             add("numerics.dt", f"= {num.dt:g} s exceeds the critical disc time step "
                 f"{min(limits.values()):.4g} s ({which}, with dt_safety = {num.dt_safety}): "
                 "lower dt, or omit it to use the automatic step.")
+    dt = num.dt if num.dt is not None else (min(limits.values()) if limits else None)
+    if dt:
+        for k, g in enumerate(scene.discs):
+            if g.kind != "prescribed":
+                continue
+            r_min = float(discs["radii"][discs["group"] == k].min())
+            speed = math.hypot(*g.velocity) + abs(g.spin) * r_min
+            if speed * dt > MAX_PRESCRIBED_STEP * r_min:
+                add(f"discs[{k}] ({g.name}).velocity", f"a prescribed disc at {speed:.4g} m/s "
+                    f"moves {speed * dt / r_min:.3g} radii per step (dt = {dt:.3g} s); the "
+                    f"limit is {MAX_PRESCRIBED_STEP} radii, beyond which discs it meets can "
+                    f"tunnel through it: lower the speed below "
+                    f"{MAX_PRESCRIBED_STEP * r_min / dt:.4g} m/s or lower numerics.dt.")
     if limits and not math.isfinite(min(limits.values())):
         add("numerics", "could not determine a stable time step.")
