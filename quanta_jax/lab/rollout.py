@@ -27,3 +27,41 @@ def rollout(sim, n_steps: int, observe, state=None, nbrs=None):
         raise RuntimeError("neighbour buffer overflowed during the rollout: use "
                            "quanta_jax.run for scenes whose contacts change this much")
     return state, nbrs, {k: np.asarray(v) for k, v in obs.items()}
+
+
+CHECKPOINTING = ("none", "step", "nested")
+
+
+def differentiable_rollout(step, state, params, n_steps: int, checkpoint: str = "nested",
+                           nbrs=None):
+    """The state after ``n_steps`` of ``step(state, nbrs, params)``, written for reverse-mode
+    differentiation with bounded memory.
+
+    checkpoint: 'none' stores every step's intermediates (memory ~ n_steps x step size);
+    'step' (``jax.checkpoint`` on each step) stores only the carried state per step and
+    recomputes the rest; 'nested' splits the rollout into ~sqrt(n_steps) checkpointed blocks
+    of checkpointed steps, storing ~2 sqrt(n_steps) states.  The result is the same; see
+    ``benchmarks/gradient_memory.py`` for what each costs.
+    """
+    if checkpoint not in CHECKPOINTING:
+        raise ValueError(f"checkpoint must be one of {CHECKPOINTING}, got {checkpoint!r}")
+
+    def body(carry, _):
+        return step(*carry, params), None
+
+    if checkpoint == "none":
+        return jax.lax.scan(body, (state, nbrs), None, length=n_steps)[0][0]
+    body = jax.checkpoint(body)
+    if checkpoint == "step":
+        return jax.lax.scan(body, (state, nbrs), None, length=n_steps)[0][0]
+    block = max(1, int(round(n_steps ** 0.5)))
+    blocks, rest = divmod(n_steps, block)
+
+    @jax.checkpoint
+    def run_block(carry, _):
+        return jax.lax.scan(body, carry, None, length=block)[0], None
+
+    carry = jax.lax.scan(run_block, (state, nbrs), None, length=blocks)[0]
+    if rest:
+        carry = jax.lax.scan(body, carry, None, length=rest)[0]
+    return carry[0]
