@@ -1,0 +1,323 @@
+"""Virtual laboratory tests on bonded-disc specimens (Potyondy & Cundall 2004, sec. 3.2-3.3).
+
+Both tests squeeze a specimen between two platens: rows of touching prescribed discs
+(radius = the specimen's smallest) above and below it, moving toward each other at
+``platen_speed`` each.  The specimen is parallel-bonded at t = 0 (touching discs, gap <=
+1e-6 R), not to the platens; platens push through the linear contact of a ``platen``
+solid (the specimen's E_c, k_n/k_s; friction ``platen_friction``, default 0: smooth
+platens).  Platen discs come first in the disc order, so a platen-specimen contact uses the
+platen solid.  Loading is quasi-static with local damping alpha = 0.7 (P&C eq. 3), as in
+P&C's tests; the rate independence is measured (``validation.compression``).
+
+Uniaxial compression (rectangle W x H, P&C sec. 3.2):
+  axial stress sigma_a = F / (W t), F = (F_top - F_bottom) / 2 the mean platen reaction,
+  compression positive (the lab convention; elsewhere tension is positive);
+  platen strain eps_p = 2 v t_load / H;
+  gauge strains from a least-squares fit of the displacement field over the discs of the
+  central half of the height (a strain-gauge region away from the platens' end effects):
+  eps_a = -d u_y / d y, eps_l = d u_x / d x, so bedding-in at the platens does not count;
+  E = secant modulus sigma_a / eps_a at 50 % of the peak, nu = eps_l / eps_a there;
+  UCS = peak sigma_a; cracks = broken bonds by mode (tension, shear).
+Brazilian (disc of diameter D, P&C sec. 3.3): sigma_t = 2 F_max / (pi D t) (Hondros;
+ISRM), F the mean platen reaction.
+
+A test stops once the load has fallen below ``post_peak`` times its peak, or at
+``max_strain``.  Platens faster than ``MAX_PLATEN_ADVANCE`` R_min per time step are
+refused: a platen that outruns the contact response can push discs through its row.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import jax.numpy as jnp
+import numpy as np
+
+from quanta_jax.driver.simulation import prepare
+from quanta_jax.lab.chunks import advance, make_chunk
+from quanta_jax.scenes.model import Bonding, DiscGroup, Numerics, Scene, SceneDomain, Solid
+
+MAX_PLATEN_ADVANCE = 0.005  # platen travel per step, in units of the smallest disc radius
+
+
+@dataclasses.dataclass(frozen=True)
+class Loading:
+    """How a test is driven.  ``platen_speed`` [m/s] of each platen; ``post_peak``: stop
+    when the load falls below this fraction of its peak; ``max_strain``: stop at this
+    platen strain anyway; ``record_every`` steps between records."""
+
+    platen_speed: float = 0.05
+    local_damping: float = 0.7
+    platen_friction: float = 0.0
+    post_peak: float = 0.7
+    max_strain: float = 0.02
+    record_every: int = 50
+    records_per_chunk: int = 20
+    precision: str = "float64"
+    seed: int = 0
+    radius_rule: str = "pfc"  # P&C: R_bar = lambda_bar min(R_A, R_B)
+
+
+@dataclasses.dataclass
+class LabCurve:
+    """Records of one test (numpy, one entry per record, the first at t = 0)."""
+
+    t: np.ndarray
+    platen_strain: np.ndarray  # 2 v t / H (compression positive)
+    stress: np.ndarray  # platen load / (W t) [Pa] (compression positive)
+    load: np.ndarray  # mean platen reaction [N per metre of depth]
+    gauge_axial: np.ndarray  # -du_y/dy over the gauge region (compression positive)
+    gauge_lateral: np.ndarray  # du_x/dx over the gauge region (extension positive)
+    broken_tension: np.ndarray
+    broken_shear: np.ndarray
+    energy_residual: np.ndarray  # budget total - its initial value [J/m]
+    external_work: np.ndarray  # [J/m]
+    escaped: np.ndarray  # specimen discs whose centre lies beyond a platen's centre line
+
+
+@dataclasses.dataclass
+class CompressionResult:
+    curve: LabCurve
+    youngs_modulus: float  # secant at 50 % of peak, gauge strain [Pa]
+    youngs_modulus_platen: float  # secant at 50 % of peak, platen strain [Pa]
+    poisson_ratio: float
+    ucs: float  # [Pa]
+    peak_strain: float  # platen strain at the peak
+    cracks_at_peak: tuple  # (tension, shear)
+    cracks_final: tuple
+    info: dict
+
+
+@dataclasses.dataclass
+class BrazilianResult:
+    curve: LabCurve
+    tensile_strength: float  # 2 F_max / (pi D t) [Pa]
+    peak_load: float  # [N/m]
+    cracks_at_peak: tuple
+    cracks_final: tuple
+    energy_closure: float  # |residual| / external work at the end
+    info: dict
+
+
+def platen_rows(x0: float, x1: float, y: float, radius: float) -> np.ndarray:
+    """Centres of touching discs of ``radius`` along y from x0 to x1."""
+    n = int(math.ceil((x1 - x0) / (2 * radius))) + 1
+    return np.stack([x0 + 2 * radius * np.arange(n), np.full(n, y)], 1)
+
+
+def platen_scene(positions, radii, solid: Solid, loading: Loading, name: str) -> Scene:
+    """The specimen between two platens closing at ``loading.platen_speed`` each."""
+    r_p = float(radii.min())
+    lo = positions.min(0) - radii.max()
+    hi = positions.max(0) + radii.max()
+    width = hi[0] - lo[0]
+    bottom = float((positions[:, 1] - radii).min()) - r_p
+    top = float((positions[:, 1] + radii).max()) + r_p
+    margin = 0.25 * width
+    rows = [platen_rows(lo[0] - margin, hi[0] + margin, y, r_p) for y in (bottom, top)]
+    v = loading.platen_speed
+    platen = dataclasses.replace(solid, name="platen", friction=loading.platen_friction,
+                                 tensile_strength=math.inf, shear_strength=math.inf)
+    pad = 3 * r_p + 0.5 * width
+    return Scene(
+        name=name, effects=("parallel_bonds", "linear_contact", "local_damping"),
+        domain=SceneDomain((lo[0] - margin - pad, bottom - pad), (hi[0] + margin + pad,
+                                                                  top + pad)),
+        solids=(solid, platen),
+        discs=(DiscGroup("platen_bottom", "platen", kind="prescribed", positions=rows[0],
+                         radii=np.full(len(rows[0]), r_p), velocity=(0.0, v)),
+               DiscGroup("platen_top", "platen", kind="prescribed", positions=rows[1],
+                         radii=np.full(len(rows[1]), r_p), velocity=(0.0, -v)),
+               DiscGroup("specimen", solid.name, positions=positions, radii=radii)),
+        bonding=Bonding(groups=("specimen",)), local_damping=loading.local_damping,
+        bond_radius_rule=loading.radius_rule, seed=loading.seed,
+        numerics=Numerics(t_end=1e-3, output_times=(1e-3,), precision=loading.precision))
+
+
+def max_platen_speed(sim) -> float:
+    """The fastest platen allowed: MAX_PLATEN_ADVANCE smallest radii per time step."""
+    return MAX_PLATEN_ADVANCE * float(np.min(np.asarray(sim.state.radius))) / sim.dt
+
+
+def _prepare(scene: Scene, loading: Loading):
+    sim = prepare(scene)
+    v_max = max_platen_speed(sim)
+    if loading.platen_speed > v_max:
+        raise ValueError(
+            f"platen_speed = {loading.platen_speed:g} m/s exceeds the limit {v_max:.4g} m/s "
+            f"(a platen may advance at most {MAX_PLATEN_ADVANCE:g} R_min per time step "
+            f"dt = {sim.dt:.3g} s, or it can push discs through its row): lower "
+            "Loading.platen_speed")
+    if not 0 < loading.platen_speed:
+        raise ValueError(f"platen_speed must be > 0 m/s, got {loading.platen_speed}")
+    return sim
+
+
+def _observer(sim, specimen_height: float, gauge_half_height: float):
+    """observe(state, nbrs, params) for the records: loads, gauge strains, cracks, energy,
+    escapes.  Gauge: specimen discs with |y0 - y_mid| < gauge_half_height."""
+    s0 = sim.state
+    group = np.asarray(_groups(sim))
+    r0 = np.asarray(s0.r0)
+    spec = group == 2
+    y_mid = 0.5 * (r0[spec, 1].min() + r0[spec, 1].max())
+    gauge = spec & (np.abs(r0[:, 1] - y_mid) < gauge_half_height)
+    w = jnp.asarray(gauge, s0.u.dtype)
+    x0 = jnp.asarray(r0)
+
+    def slope(x, u):  # least-squares d u / d x over the gauge discs
+        xm = jnp.sum(w * x) / jnp.sum(w)
+        um = jnp.sum(w * u) / jnp.sum(w)
+        return jnp.sum(w * (x - xm) * (u - um)) / jnp.sum(w * (x - xm) ** 2)
+
+    top, bottom = jnp.asarray(group == 1), jnp.asarray(group == 0)
+    is_spec = jnp.asarray(spec)
+    y_top0 = float(r0[group == 1, 1].mean())
+    y_bot0 = float(r0[group == 0, 1].mean())
+    v = float(np.asarray(s0.v)[group == 1, 1].mean())
+
+    def observe(s, nbrs, p):
+        f_top = jnp.sum(jnp.where(top, s.force[:, 1], 0.0))
+        f_bot = jnp.sum(jnp.where(bottom, s.force[:, 1], 0.0))
+        b = sim.budget(s, nbrs, p)
+        y = s.r[:, 1]
+        escaped = jnp.sum(is_spec & ((y > y_top0 + v * s.t) | (y < y_bot0 - v * s.t)))
+        return {"t": s.t, "load": 0.5 * (f_top - f_bot),
+                "gauge_axial": -slope(x0[:, 1], s.u[:, 1]),
+                "gauge_lateral": slope(x0[:, 0], s.u[:, 0]),
+                "broken_tension": jnp.sum(s.bonds.broken_mode == 1),
+                "broken_shear": jnp.sum(s.bonds.broken_mode == 2),
+                "energy_total": b["total"], "external_work": b["external_work"],
+                "escaped": escaped}
+
+    return observe
+
+
+def _groups(sim):
+    """Group index of each disc (0 bottom platen, 1 top platen, 2 specimen)."""
+    sizes = [len(g.positions) if g.positions is not None else 0 for g in sim.scene.discs]
+    return np.repeat(np.arange(len(sizes)), sizes)
+
+
+def load_specimen_test(positions, radii, solid: Solid, loading: Loading, name: str,
+                       gauge_fraction: float, log=None):
+    """Run a platen test to ``post_peak`` after the peak (or ``max_strain``); returns
+    ``(LabCurve, info)``."""
+    t0 = time.perf_counter()
+    positions, radii = np.asarray(positions, float), np.asarray(radii, float)
+    scene = platen_scene(positions, radii, solid, loading, name)
+    sim = _prepare(scene, loading)
+    height = float((positions[:, 1] + radii).max() - (positions[:, 1] - radii).min())
+    width = float((positions[:, 0] + radii).max() - (positions[:, 0] - radii).min())
+    observe = _observer(sim, height, 0.5 * gauge_fraction * height)
+    chunk = make_chunk(sim, loading.records_per_chunk, loading.record_every, observe)
+    state, nbrs = sim.state, sim.nbrs
+    first = {k: np.asarray(v)[None] for k, v in observe(state, nbrs, sim.params).items()}
+    recs = [first]
+    peak, done = 0.0, False
+    while not done:
+        state, nbrs, obs = advance(sim, chunk, state, nbrs)
+        recs.append(obs)
+        load = obs["load"]
+        strain = 2 * loading.platen_speed * obs["t"] / height
+        for k in range(len(load)):
+            peak = max(peak, load[k])
+            if (peak > 0 and load[k] < loading.post_peak * peak) or (
+                    strain[k] > loading.max_strain):
+                done = True
+                break
+        if not np.all(np.isfinite(load)):
+            raise FloatingPointError(f"{name}: non-finite platen load at t = "
+                                     f"{float(obs['t'][-1]):.4g} s")
+    rec = {k: np.concatenate([r[k] for r in recs]) for k in recs[0]}
+    curve = LabCurve(
+        t=rec["t"], platen_strain=2 * loading.platen_speed * rec["t"] / height,
+        stress=rec["load"] / (width * scene.thickness), load=rec["load"],
+        gauge_axial=rec["gauge_axial"], gauge_lateral=rec["gauge_lateral"],
+        broken_tension=rec["broken_tension"], broken_shear=rec["broken_shear"],
+        energy_residual=rec["energy_total"] - rec["energy_total"][0],
+        external_work=rec["external_work"], escaped=rec["escaped"])
+    info = {"n_discs": int((_groups(sim) == 2).sum()), "n_bonds": int(sim.state.bonds.count),
+            "n_platen_discs": int((_groups(sim) < 2).sum()), "dt": sim.dt,
+            "steps": int(state.step), "wall_time_s": time.perf_counter() - t0,
+            "precision": loading.precision, "platen_speed": loading.platen_speed,
+            "max_platen_speed": max_platen_speed(sim), "width": width, "height": height,
+            "thickness": scene.thickness}
+    if log:
+        log(f"{name}: {info['n_discs']} discs, {info['n_bonds']} bonds, {info['steps']} "
+            f"steps, {info['wall_time_s']:.1f} s")
+    return curve, info
+
+
+def _at_fraction_of_peak(curve: LabCurve, fraction: float, x: np.ndarray) -> float:
+    """x interpolated where the stress first reaches ``fraction`` of its peak."""
+    k_peak = int(np.argmax(curve.stress))
+    level = fraction * curve.stress[k_peak]
+    k = int(np.argmax(curve.stress[:k_peak + 1] >= level))
+    if k == 0:
+        return float(x[0])
+    s0, s1 = curve.stress[k - 1], curve.stress[k]
+    return float(x[k - 1] + (level - s0) / (s1 - s0) * (x[k] - x[k - 1]))
+
+
+def uniaxial_compression(positions, radii, solid: Solid, loading: Loading = Loading(),
+                         log=None) -> CompressionResult:
+    """Uniaxial compression of a rectangular specimen (see the module docstring)."""
+    curve, info = load_specimen_test(positions, radii, solid, loading, "uniaxial",
+                                     gauge_fraction=0.5, log=log)
+    k = int(np.argmax(curve.stress))
+    ucs = float(curve.stress[k])
+    eps_a = _at_fraction_of_peak(curve, 0.5, curve.gauge_axial)
+    eps_l = _at_fraction_of_peak(curve, 0.5, curve.gauge_lateral)
+    eps_p = _at_fraction_of_peak(curve, 0.5, curve.platen_strain)
+    return CompressionResult(
+        curve=curve, youngs_modulus=0.5 * ucs / eps_a, youngs_modulus_platen=0.5 * ucs / eps_p,
+        poisson_ratio=eps_l / eps_a, ucs=ucs, peak_strain=float(curve.platen_strain[k]),
+        cracks_at_peak=(int(curve.broken_tension[k]), int(curve.broken_shear[k])),
+        cracks_final=(int(curve.broken_tension[-1]), int(curve.broken_shear[-1])), info=info)
+
+
+def brazilian(positions, radii, solid: Solid, loading: Loading = Loading(post_peak=0.5),
+              log=None) -> BrazilianResult:
+    """Brazilian test of a disc specimen: sigma_t = 2 F_max / (pi D t)."""
+    curve, info = load_specimen_test(positions, radii, solid, loading, "brazilian",
+                                     gauge_fraction=0.5, log=log)
+    k = int(np.argmax(curve.load))
+    diameter = info["width"]
+    f_max = float(curve.load[k])
+    work = float(curve.external_work[-1])
+    return BrazilianResult(
+        curve=curve, tensile_strength=2 * f_max / (math.pi * diameter * info["thickness"]),
+        peak_load=f_max, cracks_at_peak=(int(curve.broken_tension[k]),
+                                         int(curve.broken_shear[k])),
+        cracks_final=(int(curve.broken_tension[-1]), int(curve.broken_shear[-1])),
+        energy_closure=abs(float(curve.energy_residual[-1])) / work, info=info)
+
+
+def plot_stress_strain(results: dict, path, title: str = "") -> None:
+    """Stress-strain figure (matplotlib, Agg) of ``{label: CompressionResult or
+    BrazilianResult}``: axial stress against platen strain, and for compression the gauge
+    axial and lateral strains."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for label, res in results.items():
+        c = res.curve
+        ax.plot(1e3 * c.platen_strain, c.stress / 1e6, label=f"{label}: platen strain")
+        if isinstance(res, CompressionResult):
+            ax.plot(1e3 * c.gauge_axial, c.stress / 1e6, "--", label=f"{label}: gauge axial")
+            ax.plot(-1e3 * c.gauge_lateral, c.stress / 1e6, ":",
+                    label=f"{label}: gauge lateral (-)")
+    ax.set_xlabel("strain [1e-3] (compression positive)")
+    ax.set_ylabel("platen stress F / (W t) [MPa]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
