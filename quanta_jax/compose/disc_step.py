@@ -240,6 +240,8 @@ def evaluate_forces(model: DiscModel, state, nbrs, params, v, omega, v_now=None,
             damp_f = damp_f + viscous_damping(state.mass, v_now, sp.viscous_damping)
             damp_t = damp_t + viscous_damping(state.inertia, omega_now, sp.viscous_damping)
     free = state.kind == DiscKind.FREE
+    # damping acts on free discs only: a prescribed disc's force is its reaction (platen load)
+    damp_f, damp_t = jnp.where(free[:, None], damp_f, 0.0), jnp.where(free, damp_t, 0.0)
     losses["damping_power"] = -jnp.sum(jnp.where(free[:, None], damp_f * v_now, 0.0)) \
         - jnp.sum(jnp.where(free, damp_t * omega_now, 0.0))
     return Evaluation(force=force + damp_f, torque=torque + damp_t, bonds=bonds,

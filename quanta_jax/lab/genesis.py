@@ -290,21 +290,31 @@ class _Genesis:
 
         Near jamming the stress at fixed s drifts as the packing rearranges, so s is
         corrected after every chunk (like PFC's servo-controlled walls) by a Newton step
-        with the affine slope, which overestimates the stiffness: the steps undershoot and
-        the servo is stable.  A growth step is at most 2e-4 s (an unjammed packing has few
-        contacts, hence a small slope); release steps are not limited."""
+        with the affine slope, which overestimates the stiffness, times a gain that doubles
+        (to 64) while the error does not halve and halves after an overshoot.  A growth step
+        is at most 2e-4 s (an unjammed packing has few contacts, hence a small slope);
+        release steps are not limited."""
         target, tol = -self.spec.isotropic_stress, self.spec.stress_tolerance
         sigma, _ = self.settle(self.radii(scale))
-        hits = 0
+        hits, gain, last_error = 0, 1.0, None
         for k in range(max_chunks):
-            hits = hits + 1 if abs(sigma - target) <= tol * abs(target) else 0
+            error = sigma - target
+            hits = hits + 1 if abs(error) <= tol * abs(target) else 0
             if self.log and k % 10 == 0:
                 self.log(f"  genesis: scale {scale:.9f}, mean stress {sigma:.5g} Pa, "
                          f"{self.steps} steps")
             if hits == 2:
                 return scale, sigma
+            if last_error is not None:
+                # the packing softens toward jamming: raise the gain while the error keeps
+                # its sign without halving, lower it after an overshoot
+                if error * last_error < 0:
+                    gain = max(gain / 2, 1.0)
+                elif abs(error) > 0.5 * abs(last_error):
+                    gain = min(2 * gain, 64.0)
+            last_error = error
             slope = self.affine_slope(scale)
-            step = (target - sigma) / slope if slope < 0 else 2e-4 * scale
+            step = gain * (target - sigma) / slope if slope < 0 else 2e-4 * scale
             new = scale + min(step, 2e-4 * scale)
             if new > self.scale_limit:
                 raise RuntimeError(f"genesis: the radius scale needed {new:.4g} exceeds the "

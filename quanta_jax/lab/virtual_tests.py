@@ -21,9 +21,10 @@ Uniaxial compression (rectangle W x H, P&C sec. 3.2):
 Brazilian (disc of diameter D, P&C sec. 3.3): sigma_t = 2 F_max / (pi D t) (Hondros;
 ISRM), F the mean platen reaction.
 
-A test stops once the load has fallen below ``post_peak`` times its peak, or at
-``max_strain``.  Platens faster than ``MAX_PLATEN_ADVANCE`` R_min per time step are
-refused: a platen that outruns the contact response can push discs through its row.
+A test stops once bonds have broken and the load is below ``post_peak`` times its peak at
+a platen strain 1.2 times that of the peak, or at ``max_strain``.  Platens faster than
+``MAX_PLATEN_ADVANCE`` R_min per time step are refused: a platen that outruns the contact
+response can push discs through its row.
 """
 from __future__ import annotations
 
@@ -215,16 +216,20 @@ def load_specimen_test(positions, radii, solid: Solid, loading: Loading, name: s
     state, nbrs = sim.state, sim.nbrs
     first = {k: np.asarray(v)[None] for k, v in observe(state, nbrs, sim.params).items()}
     recs = [first]
-    peak, done = 0.0, False
+    peak, peak_strain, done = 0.0, 0.0, False
     while not done:
         state, nbrs, obs = advance(sim, chunk, state, nbrs)
         recs.append(obs)
         load = obs["load"]
         strain = 2 * loading.platen_speed * obs["t"] / height
+        cracked = obs["broken_tension"] + obs["broken_shear"] > 0
         for k in range(len(load)):
-            peak = max(peak, load[k])
-            if (peak > 0 and load[k] < loading.post_peak * peak) or (
-                    strain[k] > loading.max_strain):
+            if load[k] > peak:
+                peak, peak_strain = load[k], strain[k]
+            # a drop without broken bonds is a bedding-in transient, and one that is not
+            # held while the platens close 20 % further a local crush at a platen
+            if (cracked[k] and load[k] < loading.post_peak * peak
+                    and strain[k] > 1.2 * peak_strain) or strain[k] > loading.max_strain:
                 done = True
                 break
         if not np.all(np.isfinite(load)):
