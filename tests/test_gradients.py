@@ -21,8 +21,8 @@ def tip_after(steps, checkpoint, damping="viscous_damping"):
 
     def f(e_bar):
         p = sim.params.replace(bond_modulus=jnp.full_like(sim.params.bond_modulus, e_bar))
-        s = differentiable_rollout(sim.step, sim.init(sim.state, None, p), p, steps,
-                                   checkpoint)
+        s, _ = differentiable_rollout(sim.step, sim.init(sim.state, None, p), p, steps,
+                                      checkpoint)
         return jnp.sum(jnp.where(tip, s.u[:, 1], 0.0))
 
     return f

@@ -229,7 +229,7 @@ class _Genesis:
         undamped = dataclasses.replace(sim.model, effects=("linear_contact",))
 
         def observe(s, nbrs, p):
-            ev = evaluate_forces(undamped, s, nbrs, p, s.v, s.omega)
+            ev = evaluate_forces(undamped, s, nbrs, p, s.v, s.omega, with_stress=True)
             grain = s.kind[:n] == DiscKind.FREE
             ps = ev.pair_stress[:n]
             sigma = jnp.sum(jnp.where(grain, ps[:, 0, 0] + ps[:, 1, 1], 0.0)) / (2 * self.area)

@@ -34,8 +34,8 @@ CHECKPOINTING = ("none", "step", "nested")
 
 def differentiable_rollout(step, state, params, n_steps: int, checkpoint: str = "nested",
                            nbrs=None):
-    """The state after ``n_steps`` of ``step(state, nbrs, params)``, written for reverse-mode
-    differentiation with bounded memory.
+    """``(state, nbrs)`` after ``n_steps`` of ``step(state, nbrs, params)``, written for
+    reverse-mode differentiation with bounded memory.
 
     checkpoint: 'none' stores every step's intermediates (memory ~ n_steps x step size);
     'step' (``jax.checkpoint`` on each step) stores only the carried state per step and
@@ -50,10 +50,10 @@ def differentiable_rollout(step, state, params, n_steps: int, checkpoint: str = 
         return step(*carry, params), None
 
     if checkpoint == "none":
-        return jax.lax.scan(body, (state, nbrs), None, length=n_steps)[0][0]
+        return jax.lax.scan(body, (state, nbrs), None, length=n_steps)[0]
     body = jax.checkpoint(body)
     if checkpoint == "step":
-        return jax.lax.scan(body, (state, nbrs), None, length=n_steps)[0][0]
+        return jax.lax.scan(body, (state, nbrs), None, length=n_steps)[0]
     block = max(1, int(round(n_steps ** 0.5)))
     blocks, rest = divmod(n_steps, block)
 
@@ -64,4 +64,4 @@ def differentiable_rollout(step, state, params, n_steps: int, checkpoint: str = 
     carry = jax.lax.scan(run_block, (state, nbrs), None, length=blocks)[0]
     if rest:
         carry = jax.lax.scan(body, carry, None, length=rest)[0]
-    return carry[0]
+    return carry
