@@ -13,6 +13,8 @@ set.  Use float64: the beam systems are ill-conditioned (kappa ~ (L/d)^4).
 """
 from __future__ import annotations
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 from jax.ops import segment_sum
@@ -73,3 +75,50 @@ def static_equilibrium(sim, params=None, tol: float = 1e-10, maxiter: int = 100_
                                       M=lambda r: r / diag)
     residual = jnp.linalg.norm(stiffness(x) - f) / jnp.linalg.norm(f)
     return x[:, :2], x[:, 2], {"relative_residual": residual}
+
+
+_ELASTIC_EFFECTS = ("parallel_bonds", "contact_bonds", "linear_contact")
+
+
+def incremental_forces(sim, state, nbrs, params, x):
+    """Bond and contact forces and torques (N, 3) at ``state`` displaced by ``x`` = (du_x,
+    du_y, dtheta) per disc.  Contacts take ``x`` as their step increment (v dt = x), so the
+    shear springs load incrementally from their stored force; loads and damping are off."""
+    model = dataclasses.replace(sim.model, effects=tuple(
+        e for e in sim.model.effects if e in _ELASTIC_EFFECTS))
+    s = state.replace(u=state.u + x[:, :2], theta=state.theta + x[:, 2])
+    ev = evaluate_forces(model, s, nbrs, params, x[:, :2] / model.dt, x[:, 2] / model.dt)
+    return jnp.concatenate([ev.force, ev.torque[:, None]], 1)
+
+
+def linear_response(sim, state, nbrs, params, constrained, x_constrained, tol: float = 1e-10,
+                    maxiter: int = 20_000):
+    """Small-increment static response of a loaded assembly about ``state``: solve
+    K x = 0 on the unconstrained degrees of freedom with ``x = x_constrained`` where
+    ``constrained`` (N, 3) is True (platens moved, a disc pinned).  K = -dF/dx is applied as
+    a Jacobian-vector product of :func:`incremental_forces`; it includes every contact
+    touching at ``state`` (normal springs, shear springs unless they slide) and bonds.
+    Solved by BiCGSTAB (K is not exactly symmetric with contact pre-stress) in scaled
+    variables (rotations times radius); a ``lax.custom_linear_solve``, so gradients are
+    implicit and exact.  Returns ``(x, dF)`` with dF = -K x the force change on every disc
+    (on constrained discs: the change of their reaction)."""
+    dtype = state.u.dtype
+    fixed = jnp.asarray(constrained, dtype)
+    free = 1.0 - fixed
+    scale = jnp.stack([jnp.ones_like(state.radius), jnp.ones_like(state.radius),
+                       1.0 / state.radius], 1)
+    zero = jnp.zeros((state.n, 3), dtype)
+
+    def stiffness(v):
+        return -jax.jvp(lambda x: incremental_forces(sim, state, nbrs, params, x), (zero,),
+                        (v,))[1]
+
+    x_c = fixed * jnp.asarray(x_constrained, dtype)
+    rhs = -free * stiffness(x_c) * scale
+
+    def operator(y):
+        return free * stiffness(free * y * scale) * scale + fixed * y
+
+    y, _ = jax.scipy.sparse.linalg.bicgstab(operator, rhs, tol=tol, maxiter=maxiter)
+    x = free * y * scale + x_c
+    return x, -stiffness(x)
