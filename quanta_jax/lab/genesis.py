@@ -391,7 +391,16 @@ def genesis(spec: GenesisSpec, log=None) -> Specimen:
                            np.concatenate([rad, g.wall_radius]), len(rad))
     vessel_porosity = 1 - np.sum(math.pi * rad**2) / area
     jammed_porosity = 1 - np.sum(math.pi * g.radii(scale)[:g.n] ** 2) / area
-    pos, rad = carve(spec, pos, rad)
+    while True:  # dropping loose discs can leave a neighbour a floater, and back
+        pos, rad = carve(spec, pos, rad)
+        if spec.shape == "disc":
+            break
+        kept = without_floaters(np.concatenate([pos, wall]),
+                                np.concatenate([rad, g.wall_radius]), len(rad))
+        if kept.all():
+            break
+        removed += int((~kept).sum())
+        pos, rad = pos[kept], rad[kept]
     meta = dataclasses.asdict(spec) | {
         "n_discs": len(rad), "radius_scale": float(scale), "mean_stress": float(sigma),
         "jammed_porosity": jammed_porosity, "vessel_porosity": vessel_porosity,
