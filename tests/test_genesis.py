@@ -50,10 +50,11 @@ def test_no_floaters_and_radii_in_bounds(specimen):
     nominal = specimen.radii / specimen.meta["radius_scale"]
     assert nominal.min() >= SPEC.r_min * (1 - 1e-12)
     assert nominal.max() <= SPEC.r_max * (1 + 1e-12)
-    # every disc inside the vessel
-    assert np.all(specimen.positions - specimen.radii[:, None] >= -1e-6 * SPEC.r_min)
-    assert np.all(specimen.positions + specimen.radii[:, None]
-                  <= np.array(hi) + 1e-6 * SPEC.r_min)
+    # every disc inside the vessel, up to the dips between its wall discs (radius r_w =
+    # r_min): a grain of radius >= r_w reaches at most (2 - sqrt 3) r_w past the wall line
+    dip = (2 - np.sqrt(3)) * SPEC.r_min * (1 + 1e-6)
+    assert np.all(specimen.positions - specimen.radii[:, None] >= -dip)
+    assert np.all(specimen.positions + specimen.radii[:, None] <= np.array(hi) + dip)
 
 
 def test_write_read_roundtrip(specimen, tmp_path):
