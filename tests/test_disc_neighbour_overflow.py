@@ -36,6 +36,6 @@ def test_pile_overflows_reallocates_and_matches_a_big_buffer():
         assert ref.log["reallocations"] == 0
         free = np.asarray(tight.state.kind) == 0
         # the grains have landed: friction history matters from here on
-        assert np.asarray(tight.state.contacts.shear_force).any()
+        assert np.asarray(tight.state.contacts.shear).any()
         np.testing.assert_allclose(np.asarray(tight.state.r)[free],
                                    np.asarray(ref.state.r)[free], rtol=0, atol=1e-9)

@@ -179,8 +179,8 @@ def _contact_terms(model: DiscModel, state, nbrs, params, v, omega, v_now, omega
     spin = a[:, 8] * ri + b[:, 8] * rj
     v_rel_now = b[:, 9:11] - a[:, 9:11]
     spin_now = a[:, 11] * ri + b[:, 11] * rj
-    force_i, ti, tj, fs, touching, (strain, fric, power) = linear_contact_forces(
-        d, v_rel, spin, ri, rj, state.contacts.shear_force, stiff, P.friction[mi],
+    force_i, ti, tj, shear, touching, (strain, fric, power) = linear_contact_forces(
+        d, v_rel, spin, ri, rj, state.contacts.shear, stiff, P.friction[mi],
         jnp.asarray(model.dt, d.dtype), dashpot, v_rel_now, spin_now)
     active = valid & touching
     if model.has("contact_bonds"):
@@ -194,7 +194,7 @@ def _contact_terms(model: DiscModel, state, nbrs, params, v, omega, v_now, omega
         nrm = d / jnp.sqrt(jnp.sum(d * d, -1))[:, None]
         to_i.append(_dyad(ri[:, None] * nrm, force_i).reshape(-1, 4))
         to_j.append(_dyad(rj[:, None] * nrm, force_i).reshape(-1, 4))
-    contacts = state.contacts.replace(shear_force=fs * act)
+    contacts = state.contacts.replace(shear=shear * act)
     return ((jnp.concatenate(to_i, 1), jnp.concatenate(to_j, 1)), contacts,
             jnp.sum(strain * act), jnp.sum(fric * valid), jnp.sum(power * act) * model.dt,
             force_i)
@@ -265,13 +265,13 @@ def evaluate_forces(model: DiscModel, state, nbrs, params, v, omega, v_now=None,
 
 
 def carry_contact_history(contacts, old_idx, new_idx, n):
-    """Shear-force history follows its pair into a rebuilt neighbour list."""
+    """Shear-spring history follows its pair into a rebuilt neighbour list."""
     new_key = new_idx[0] * n + new_idx[1]
     order = jnp.argsort(contacts.key)
-    skey, sforce = contacts.key[order], contacts.shear_force[order]
+    skey, sshear = contacts.key[order], contacts.shear[order]
     pos = jnp.clip(jnp.searchsorted(skey, new_key), 0, skey.shape[0] - 1)
     found = (skey[pos] == new_key) & (new_idx[0] < n)
-    return contacts.replace(shear_force=jnp.where(found, sforce[pos], 0.0), key=new_key)
+    return contacts.replace(shear=jnp.where(found, sshear[pos], 0.0), key=new_key)
 
 
 def external_power(model: DiscModel, state, params, v, force_old, force_new):

@@ -53,12 +53,13 @@ class BondState:
 class ContactState:
     """Shear-spring history of the linear contact model, one entry per neighbour-list slot.
 
-    ``shear_force`` is the shear force on disc i along the contact tangent (incremental law,
-    Cundall & Strack 1979); ``key`` = i * N + j names the pair the slot held when the force
-    was stored, so history follows its pair when the neighbour list is rebuilt.
+    ``shear`` is the elastic shear displacement of the contact spring (its force on disc i
+    along the contact tangent is K_s * shear; incremental law, Cundall & Strack 1979);
+    ``key`` = i * N + j names the pair the slot held when it was stored, so history follows
+    its pair when the neighbour list is rebuilt.
     """
 
-    shear_force: jnp.ndarray
+    shear: jnp.ndarray
     key: jnp.ndarray
 
 

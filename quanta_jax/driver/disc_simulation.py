@@ -81,7 +81,7 @@ def initial_disc_state(scene: Scene, discs: dict, bonds: np.ndarray, dtype) -> D
         inertia=jnp.asarray(inertia, dtype),
         kind=jnp.asarray(np.array([int(_KINDS[g.kind]) for g in groups], np.int32)),
         material=jnp.asarray(mat), force=jnp.zeros((n, 2), dtype), torque=jnp.zeros(n, dtype),
-        bonds=bond_state, contacts=ContactState(shear_force=jnp.zeros(0, dtype),
+        bonds=bond_state, contacts=ContactState(shear=jnp.zeros(0, dtype),
                                                 key=jnp.zeros(0, jnp.int32)),
         energy=EnergyLedger(zero, zero, zero, zero, zero),
         t=zero, step=jnp.asarray(0, jnp.int32))
@@ -132,7 +132,7 @@ def prepare_discs(scene: Scene) -> Simulation:
         nbrs = nfns.allocate(state.r)
         key = nbrs.idx[0] * state.n + nbrs.idx[1]
         state = state.replace(contacts=ContactState(
-            shear_force=jnp.zeros(key.shape[0], dtype), key=key))
+            shear=jnp.zeros(key.shape[0], dtype), key=key))
     model = DiscModel(domain=domain, dt=dt, effects=tuple(scene.effects),
                       thickness=float(scene.thickness), radius_rule=scene.bond_radius_rule,
                       neighbours=nfns)

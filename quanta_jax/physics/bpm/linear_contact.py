@@ -29,17 +29,20 @@ def contact_stiffness(modulus, stiffness_ratio, radius_i, radius_j, thickness):
     return kn, kn / stiffness_ratio
 
 
-def linear_contact_forces(d, v_rel, spin_sum_r, radius_i, radius_j, shear_force_old,
+def linear_contact_forces(d, v_rel, spin_sum_r, radius_i, radius_j, shear_old,
                           stiffness, friction, dt, dashpot=None, v_rel_now=None,
                           spin_now=None):
     """One contact update.
 
     ``d`` (P, 2) = r_j - r_i; ``v_rel`` = v_j - v_i over the step and ``spin_sum_r`` =
-    omega_i R_i + omega_j R_j (the shear increment); ``v_rel_now``/``spin_now`` the same
-    now, for the dashpots (default: the step values); ``dashpot`` = (c_n, c_s) [N s/m] or
-    None.
-    Returns ``(force_i, torque_i, torque_j, shear_force, touching, energies)`` where
-    ``energies`` = (strain energy, friction loss this step, dashpot power).
+    omega_i R_i + omega_j R_j (the shear increment); ``shear_old`` the elastic shear
+    displacement of the spring (the history: storing a displacement rather than a force
+    keeps the contact law homogeneous in the stiffnesses, so a calibration that rescales
+    E_c sees the same contact state); ``v_rel_now``/``spin_now`` the velocities now, for the
+    dashpots (default: the step values); ``dashpot`` = (c_n, c_s) [N s/m] or None.
+    Returns ``(force_i, torque_i, torque_j, shear, touching, energies)`` where ``shear`` is
+    the new elastic shear displacement and ``energies`` = (strain energy, friction loss this
+    step, dashpot power).
     """
     kn, ks = stiffness
     dist = jnp.sqrt(jnp.sum(d * d, -1))
@@ -50,6 +53,7 @@ def linear_contact_forces(d, v_rel, spin_sum_r, radius_i, radius_j, shear_force_
     v_n = jnp.sum(v_rel * n, -1)
     v_s = jnp.sum(v_rel * s, -1) - spin_sum_r
     f_spring = jnp.where(touching, kn * overlap, 0.0)
+    shear_force_old = ks * shear_old
     trial = jnp.where(touching, shear_force_old + ks * v_s * dt, 0.0)
     cap = friction * f_spring
     fs = jnp.clip(trial, -cap, cap)
@@ -73,5 +77,5 @@ def linear_contact_forces(d, v_rel, spin_sum_r, radius_i, radius_j, shear_force_
         power = fd_n * (-v_n) + fd_s * v_s
     force_i = -fn[..., None] * n + fs_total[..., None] * s
     strain = jnp.where(touching, 0.5 * kn * overlap**2 + fs**2 / (2.0 * ks), 0.0)
-    return (force_i, radius_i * fs_total, radius_j * fs_total, fs, touching,
+    return (force_i, radius_i * fs_total, radius_j * fs_total, fs / ks, touching,
             (strain, friction_loss, power))

@@ -1,0 +1,277 @@
+"""Calibration of BPM micro-parameters to laboratory targets.
+
+Elastic targets (Young's modulus, Poisson's ratio) by gradient descent (optax Adam) on the
+logarithms of the free micro-parameters, through the differentiable equilibrium test
+(``lab.elastic``); strength targets (UCS) by the scaling argument, since hard breakage gives
+a zero gradient: at fixed ratios UCS is proportional to the bond strengths, so
+s <- s * UCS_target / UCS(s) converges in a few full compression tests
+(bpm-reference-data sec. 5).  A free variable may drive several tied leaves (E_c = E_bar,
+k_n/k_s = k_bar_n/k_bar_s as P&C keep them).
+
+Loss: sum over targets of ((measured - target) / scale)^2 with scale = the target for
+moduli and strengths, 0.05 for Poisson's ratio.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import matplotlib
+import numpy as np
+import optax
+import tomli_w
+import tomllib
+
+from quanta_jax.lab.elastic import elastic_test
+from quanta_jax.lab.genesis import GenesisSpec, cached_genesis
+from quanta_jax.lab.sweep import set_leaf
+from quanta_jax.lab.virtual_tests import Loading, uniaxial_compression
+from quanta_jax.scenes.model import Solid
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+ABSOLUTE_SCALES = {"poisson_ratio": 0.05}
+
+
+@dataclasses.dataclass(frozen=True)
+class FreeVariable:
+    """One optimised number setting every leaf in ``leaves``, kept within ``bounds``."""
+
+    leaves: tuple
+    bounds: tuple
+
+
+@dataclasses.dataclass
+class CalibrationResult:
+    params: object
+    values: dict  # free variable -> calibrated value
+    measured: dict  # target name -> final measured value
+    history: list  # per iteration: {"loss", values..., measured...}
+    converged: bool
+    wall_time_s: float
+
+
+def apply(params, free: dict, values: dict):
+    """``params`` with every free variable's leaves set to its value."""
+    for name, var in free.items():
+        for leaf in var.leaves:
+            params = set_leaf(params, leaf, values[name])
+    return params
+
+
+def current_values(params, free: dict) -> dict:
+    return {k: float(np.asarray(getattr(params, v.leaves[0].split("[")[0])).ravel()[0])
+            for k, v in free.items()}
+
+
+def misfit(measured: dict, targets: dict):
+    return sum(((measured[k] - t) / ABSOLUTE_SCALES.get(k, t)) ** 2 for k, t in targets.items())
+
+
+def within(measured: dict, targets: dict, tolerances: dict) -> bool:
+    ok = True
+    for k, t in targets.items():
+        tol = tolerances.get(k, 0.01)
+        err = abs(measured[k] - t) if k in ABSOLUTE_SCALES else abs(measured[k] / t - 1)
+        ok &= err <= tol
+    return bool(ok)
+
+
+def calibrate_gradient(measure, params, targets: dict, free: dict, tolerances: dict,
+                       steps: int = 50, learning_rate: float = 0.1, log=print):
+    """Adam on log(free variables) against ``targets`` (names of ``measure``'s outputs).
+    Stops once every target is within its tolerance (relative, absolute for nu)."""
+    t0 = time.perf_counter()
+    lo = {k: math.log(v.bounds[0]) for k, v in free.items()}
+    hi = {k: math.log(v.bounds[1]) for k, v in free.items()}
+    z = {k: jnp.asarray(math.log(v)) for k, v in current_values(params, free).items()}
+
+    def loss(z):
+        p = apply(params, free, {k: jnp.exp(v) for k, v in z.items()})
+        m = measure(p)
+        return misfit(m, targets), m
+
+    grad = jax.jit(jax.value_and_grad(loss, has_aux=True))
+    opt = optax.adam(learning_rate)
+    state = opt.init(z)
+    history, converged = [], False
+    for it in range(steps + 1):
+        (value, m), g = grad(z)
+        m = {k: float(v) for k, v in m.items()}
+        row = {"iteration": it, "loss": float(value)} | {
+            k: float(np.exp(v)) for k, v in z.items()} | m
+        history.append(row)
+        if log:
+            log("  " + ", ".join(f"{k} {v:.5g}" for k, v in row.items()))
+        if within(m, targets, tolerances):
+            converged = True
+            break
+        if it == steps:
+            break
+        updates, state = opt.update(g, state)
+        z = {k: jnp.clip(z[k] + updates[k], lo[k], hi[k]) for k in z}
+    values = {k: float(np.exp(v)) for k, v in z.items()}
+    return CalibrationResult(apply(params, free, values), values, m, history, converged,
+                             time.perf_counter() - t0)
+
+
+def rescale_modulus(measure, params, target: float, free_modulus: FreeVariable,
+                    key: str = "youngs_modulus"):
+    """The one-step calibration linearity allows: every stiffness in ``free_modulus`` times
+    target / measured.  Returns ``(params, measured before, measured after)``."""
+    before = float(measure(params)[key])
+    value = current_values(params, {"m": free_modulus})["m"] * target / before
+    new = apply(params, {"m": free_modulus}, {"m": value})
+    return new, before, float(measure(new)[key])
+
+
+def calibrate_strength(run_test, params, target: float, strengths: tuple, key: str = "ucs",
+                       tolerance: float = 0.05, max_tests: int = 5, log=print):
+    """Scale the strength leaves together until ``run_test(params)[key]`` is within
+    ``tolerance`` of ``target`` (the scaling argument; each step one full test)."""
+    history = []
+    for it in range(max_tests):
+        value = float(run_test(params)[key])
+        history.append({"iteration": it, key: value} | {
+            s: float(np.asarray(getattr(params, s)).ravel()[0]) for s in strengths})
+        if log:
+            log("  " + ", ".join(f"{k} {v:.5g}" for k, v in history[-1].items()))
+        if abs(value / target - 1) <= tolerance:
+            return params, history, True
+        factor = target / value
+        for s in strengths:
+            params = params.replace(**{s: getattr(params, s) * factor})
+    return params, history, False
+
+
+# -- a calibration study from a TOML file (``quanta calibrate``) ------------------------------
+
+ELASTIC = ("youngs_modulus", "poisson_ratio")
+STRENGTH_LEAVES = ("tensile_strength", "tensile_strength_std", "shear_strength",
+                   "shear_strength_std")
+
+
+def load_study(path) -> dict:
+    """Read a calibration TOML: [specimen] (GenesisSpec fields), [solid] (starting
+    micro-parameters, Solid fields), [targets], [tolerances], [free.NAME] (leaves, bounds),
+    [optimizer] (steps, learning_rate), optional [loading] (Loading fields)."""
+    data = tomllib.loads(Path(path).read_text())
+    unknown = set(data) - {"name", "specimen", "solid", "targets", "tolerances", "free",
+                           "optimizer", "loading", "precision"}
+    if unknown:
+        raise ValueError(f"{path}: unknown sections {sorted(unknown)}")
+    for key in ("specimen", "solid", "targets"):
+        if key not in data:
+            raise ValueError(f"{path}: [{key}] is missing")
+    bad = set(data["targets"]) - set(ELASTIC) - {"ucs"}
+    if bad:
+        raise ValueError(f"{path}: targets {sorted(bad)} are not supported; use "
+                         f"{list(ELASTIC) + ['ucs']}")
+    if set(data["targets"]) & set(ELASTIC) and not data.get("free"):
+        raise ValueError(f"{path}: elastic targets need at least one [free.NAME] table")
+    return data
+
+
+def run_study(path, out_dir, log=print) -> dict:
+    """Run the calibration described by ``path``; write the report into ``out_dir``:
+    ``report.png`` (loss and properties per iteration, final stress-strain curve),
+    ``calibrated.toml`` (the solid with the calibrated micro-parameters), ``history.json``."""
+    data = load_study(path)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    with jax.enable_x64(True):
+        sp = cached_genesis(GenesisSpec(**data["specimen"]), log)
+        solid = Solid(**data["solid"])
+        targets, tol = data["targets"], data.get("tolerances", {})
+        opt = data.get("optimizer", {})
+        loading = Loading(**data.get("loading", {}))
+        report = {"name": data.get("name", Path(path).stem), "discs": sp.n, "targets": targets}
+        elastic_targets = {k: v for k, v in targets.items() if k in ELASTIC}
+        test = elastic_test(sp.positions, sp.radii, solid)
+        params = test.sim.params
+        history = []
+        if elastic_targets:
+            free = {k: FreeVariable(tuple(v["leaves"]), tuple(v["bounds"]))
+                    for k, v in data["free"].items()}
+            res = calibrate_gradient(test.measure, params, elastic_targets, free, tol,
+                                     steps=opt.get("steps", 50),
+                                     learning_rate=opt.get("learning_rate", 0.1), log=log)
+            params, history = res.params, res.history
+            report |= {"elastic_converged": res.converged, "iterations": len(history) - 1,
+                       "elastic": res.measured, "values": res.values}
+        calibrated = _solid_from_params(solid, params)
+        if "ucs" in targets:
+            def run_ucs(p):
+                return {"ucs": uniaxial_compression(sp.positions, sp.radii,
+                                                    _solid_from_params(solid, p),
+                                                    loading).ucs}
+
+            params, s_hist, ok = calibrate_strength(run_ucs, params, targets["ucs"],
+                                                    STRENGTH_LEAVES,
+                                                    tolerance=tol.get("ucs", 0.05), log=log)
+            report |= {"ucs_converged": ok, "ucs_history": s_hist}
+            calibrated = _solid_from_params(solid, params)
+        final = uniaxial_compression(sp.positions, sp.radii, calibrated, loading)
+        report |= {"final_test": {"youngs_modulus": final.youngs_modulus,
+                                  "poisson_ratio": final.poisson_ratio, "ucs": final.ucs},
+                   "wall_time_s": time.perf_counter() - t0}
+    (out / "calibrated.toml").write_text(tomli_w.dumps({"solid": _solid_dict(calibrated)}))
+    (out / "history.json").write_text(json.dumps({"history": history} | report, indent=1,
+                                                 default=float))
+    _report_figure(history, final, targets, out / "report.png", report["name"])
+    return report
+
+
+def _solid_from_params(solid, params):
+    fields = {f.name for f in dataclasses.fields(solid)}
+    vals = {k: float(np.asarray(getattr(params, k))[0]) for k in fields
+            if hasattr(params, k) and k not in ("density",)}
+    if "bond_friction_angle" in vals:
+        vals["bond_friction_angle"] = math.degrees(vals["bond_friction_angle"])
+    return dataclasses.replace(solid, **vals)
+
+
+def _solid_dict(solid) -> dict:
+    return {k: v for k, v in dataclasses.asdict(solid).items() if not (
+        isinstance(v, float) and math.isinf(v))}
+
+
+def _report_figure(history, final, targets, path, title):
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    if history:
+        it = [h["iteration"] for h in history]
+        axes[0].semilogy(it, [max(h["loss"], 1e-16) for h in history], "o-")
+        axes[0].set_xlabel("iteration")
+        axes[0].set_ylabel("loss")
+        for k in ELASTIC:
+            if k in history[0]:
+                scale = 1e9 if k == "youngs_modulus" else 1.0
+                line, = axes[1].plot(it, [h[k] / scale for h in history], "o-", label=k)
+                if k in targets:
+                    axes[1].axhline(targets[k] / scale, color=line.get_color(), ls="--")
+        axes[1].set_xlabel("iteration")
+        axes[1].set_ylabel("E [GPa] / nu (dashed: targets)")
+        axes[1].legend(fontsize=8)
+    c = final.curve
+    axes[2].plot(1e3 * c.gauge_axial, c.stress / 1e6, label="axial (gauge)")
+    axes[2].plot(-1e3 * c.gauge_lateral, c.stress / 1e6, label="lateral (gauge, -)")
+    if "ucs" in targets:
+        axes[2].axhline(targets["ucs"] / 1e6, color="k", ls="--", label="target UCS")
+    if "youngs_modulus" in targets:
+        eps = np.linspace(0, 1e3 * float(np.max(c.gauge_axial)), 10)
+        axes[2].plot(eps, targets["youngs_modulus"] * eps / 1e3 / 1e6, ":",
+                     label="target E")
+    axes[2].set_xlabel("strain [1e-3]")
+    axes[2].set_ylabel("stress [MPa]")
+    axes[2].legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
