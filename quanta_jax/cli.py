@@ -71,7 +71,22 @@ def _validate(args):
         print(f"error: no validation {args.name!r}; known: {', '.join(VALIDATIONS)}",
               file=sys.stderr)
         return 2
-    ok = VALIDATIONS[args.name](tier=args.tier, precision=args.precision)
+    kw = {"precision": args.precision} if args.precision else {}
+    ok = VALIDATIONS[args.name](tier=args.tier, **kw)
+    return 0 if ok else 1
+
+
+def _calibrate(args):
+    from quanta_jax.lab.calibration import run_study
+
+    out = Path(args.out) if args.out else Path("out") / Path(args.targets).stem
+    report = run_study(args.targets, out)
+    final = report["final_test"]
+    print(f"{report['name']}: {report['discs']} discs; final uniaxial test: E = "
+          f"{final['youngs_modulus'] / 1e9:.3f} GPa, nu = {final['poisson_ratio']:.3f}, UCS = "
+          f"{final['ucs'] / 1e6:.1f} MPa; {report['wall_time_s']:.0f} s")
+    print(f"wrote {out}/calibrated.toml, {out}/history.json, {out}/report.png")
+    ok = report.get("elastic_converged", True) and report.get("ucs_converged", True)
     return 0 if ok else 1
 
 
@@ -105,11 +120,17 @@ def main(argv=None) -> int:
 
     v = sub.add_parser("validate", help="run a validation against analytical/published values")
     v.add_argument("name", help="poiseuille, poiseuille_quanta, hydrostatic, cantilever, "
-                   "impact")
+                   "impact, energy, compression, brazilian, lac_du_bonnet")
     v.add_argument("--tier", choices=["coarse", "full", "study"], default="full",
                    help="coarse: fast check; full: the stated resolution; study: cost table")
-    v.add_argument("--precision", choices=["float32", "float64"], default="float32")
+    v.add_argument("--precision", choices=["float32", "float64"],
+                   help="override the validation's own precision (each states its default)")
     v.set_defaults(fn=_validate)
+
+    cal = sub.add_parser("calibrate", help="calibrate BPM micro-parameters to lab targets")
+    cal.add_argument("targets", help="calibration TOML (see calibration/*.toml)")
+    cal.add_argument("--out", help="report folder (default out/<targets name>)")
+    cal.set_defaults(fn=_calibrate)
 
     args = p.parse_args(argv)
     try:

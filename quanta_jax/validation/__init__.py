@@ -3,10 +3,13 @@
 Each entry of ``VALIDATIONS`` is ``fn(tier, precision) -> bool`` and prints its table;
 ``quanta validate NAME --tier coarse|full|study`` calls it.
 """
+from quanta_jax.validation.brazilian import validate_brazilian
 from quanta_jax.validation.cantilever import validate_cantilever
+from quanta_jax.validation.compression import validate_compression
 from quanta_jax.validation.energy import validate_energy
 from quanta_jax.validation.hydrostatic import validate_hydrostatic
 from quanta_jax.validation.impact import validate_impact
+from quanta_jax.validation.lac_du_bonnet import validate_lac_du_bonnet
 from quanta_jax.validation.poiseuille import validate_poiseuille, validate_poiseuille_quanta
 
 VALIDATIONS = {
@@ -16,4 +19,7 @@ VALIDATIONS = {
     "cantilever": validate_cantilever,
     "impact": validate_impact,
     "energy": validate_energy,
+    "compression": validate_compression,
+    "brazilian": validate_brazilian,
+    "lac_du_bonnet": validate_lac_du_bonnet,
 }
