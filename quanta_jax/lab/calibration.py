@@ -84,9 +84,14 @@ def within(measured: dict, targets: dict, tolerances: dict) -> bool:
 
 
 def calibrate_gradient(measure, params, targets: dict, free: dict, tolerances: dict,
-                       steps: int = 50, learning_rate: float = 0.1, log=print):
+                       steps: int = 50, learning_rate: float = 0.1, rescale=None, log=print):
     """Adam on log(free variables) against ``targets`` (names of ``measure``'s outputs).
-    Stops once every target is within its tolerance (relative, absolute for nu)."""
+    Stops once every target is within its tolerance (relative, absolute for nu).
+
+    ``rescale = (variable, target name)``: that variable scales its target exactly (E is
+    linear in the stiffnesses at fixed ratios), so instead of a gradient step it is set
+    each iteration by the one-step rule value * target / measured, and Adam moves only the
+    others (for E and nu: the stiffness ratio is then a one-dimensional search for nu)."""
     t0 = time.perf_counter()
     lo = {k: math.log(v.bounds[0]) for k, v in free.items()}
     hi = {k: math.log(v.bounds[1]) for k, v in free.items()}
@@ -114,8 +119,13 @@ def calibrate_gradient(measure, params, targets: dict, free: dict, tolerances: d
             break
         if it == steps:
             break
+        if rescale is not None:
+            g = g | {rescale[0]: jnp.zeros_like(g[rescale[0]])}
         updates, state = opt.update(g, state)
         z = {k: jnp.clip(z[k] + updates[k], lo[k], hi[k]) for k in z}
+        if rescale is not None:
+            var, key = rescale
+            z[var] = jnp.clip(z[var] + math.log(targets[key] / m[key]), lo[var], hi[var])
     values = {k: float(np.exp(v)) for k, v in z.items()}
     return CalibrationResult(apply(params, free, values), values, m, history, converged,
                              time.perf_counter() - t0)
@@ -160,7 +170,8 @@ STRENGTH_LEAVES = ("tensile_strength", "tensile_strength_std", "shear_strength",
 def load_study(path) -> dict:
     """Read a calibration TOML: [specimen] (GenesisSpec fields), [solid] (starting
     micro-parameters, Solid fields), [targets], [tolerances], [free.NAME] (leaves, bounds),
-    [optimizer] (steps, learning_rate), optional [loading] (Loading fields)."""
+    [optimizer] (steps, learning_rate, optional rescale = [variable, target]), optional
+    [loading] (Loading fields)."""
     data = tomllib.loads(Path(path).read_text())
     unknown = set(data) - {"name", "specimen", "solid", "targets", "tolerances", "free",
                            "optimizer", "loading", "precision"}
@@ -200,9 +211,11 @@ def run_study(path, out_dir, log=print) -> dict:
         if elastic_targets:
             free = {k: FreeVariable(tuple(v["leaves"]), tuple(v["bounds"]))
                     for k, v in data["free"].items()}
+            rescale = tuple(opt["rescale"]) if "rescale" in opt else None
             res = calibrate_gradient(test.measure, params, elastic_targets, free, tol,
                                      steps=opt.get("steps", 50),
-                                     learning_rate=opt.get("learning_rate", 0.1), log=log)
+                                     learning_rate=opt.get("learning_rate", 0.1),
+                                     rescale=rescale, log=log)
             params, history = res.params, res.history
             report |= {"elastic_converged": res.converged, "iterations": len(history) - 1,
                        "elastic": res.measured, "values": res.values}
