@@ -286,26 +286,30 @@ class _Genesis:
 
     def match_stress(self, scale, max_chunks=120):
         """Servo the radius scale s until the mean stress stays within tolerance of
-        -isotropic_stress for two chunks in a row; returns (s, sigma).
+        -isotropic_stress, in equilibrium, for two chunks in a row; returns (s, sigma).
 
         Near jamming the stress at fixed s drifts as the packing rearranges, so s is
         corrected after every chunk (like PFC's servo-controlled walls) by a Newton step
-        with the affine slope, which overestimates the stiffness, times a gain that doubles
-        (to 64) while the error does not halve and halves after an overshoot.  A growth step
-        is at most 2e-4 s (an unjammed packing has few contacts, hence a small slope);
-        release steps are not limited."""
+        with the affine slope, which overestimates the stiffness, times a gain that, once
+        the stress is within 3x the target, doubles (to 64) while the error does not halve
+        and halves after an overshoot.  A step is at
+        most 2e-4 s either way (an unjammed packing has few contacts, hence a small slope;
+        unlimited release steps left 100 of 450 discs as rattlers, porosity 0.35)."""
         target, tol = -self.spec.isotropic_stress, self.spec.stress_tolerance
-        sigma, _ = self.settle(self.radii(scale))
+        sigma, ratio = self.settle(self.radii(scale))
         hits, gain, last_error = 0, 1.0, None
         for k in range(max_chunks):
             error = sigma - target
-            hits = hits + 1 if abs(error) <= tol * abs(target) else 0
+            # in equilibrium only: a rattling, unjammed packing has a kinetic "pressure"
+            # too (measured: unbalanced-force ratio 0.15, porosity 0.35)
+            settled = ratio <= self.spec.equilibrium_ratio
+            hits = hits + 1 if abs(error) <= tol * abs(target) and settled else 0
             if self.log and k % 10 == 0:
                 self.log(f"  genesis: scale {scale:.9f}, mean stress {sigma:.5g} Pa, "
                          f"{self.steps} steps")
             if hits == 2:
                 return scale, sigma
-            if last_error is not None:
+            if last_error is not None and abs(sigma) < 3 * abs(target):
                 # the packing softens toward jamming: raise the gain while the error keeps
                 # its sign without halving, lower it after an overshoot
                 if error * last_error < 0:
@@ -315,12 +319,12 @@ class _Genesis:
             last_error = error
             slope = self.affine_slope(scale)
             step = gain * (target - sigma) / slope if slope < 0 else 2e-4 * scale
-            new = scale + min(step, 2e-4 * scale)
+            new = scale + float(np.clip(step, -2e-4 * scale, 2e-4 * scale))
             if new > self.scale_limit:
                 raise RuntimeError(f"genesis: the radius scale needed {new:.4g} exceeds the "
                                    f"prepared limit {self.scale_limit:.4g}: the packing is far "
                                    "from jammed at the target porosity (lower porosity)")
-            sigma, _ = self.ramp_to(self.radii(scale), self.radii(new))
+            sigma, ratio = self.ramp_to(self.radii(scale), self.radii(new))
             scale = new
         raise RuntimeError(f"genesis: mean stress {sigma:.4g} Pa did not stay within "
                            f"{100 * tol:g} % of {target:.4g} Pa in {max_chunks} chunks: raise "
