@@ -292,9 +292,10 @@ class _Genesis:
         corrected after every chunk (like PFC's servo-controlled walls) by a Newton step
         with the affine slope, which overestimates the stiffness, times a gain that, once
         the stress is within 3x the target, doubles (to 64) while the error does not halve
-        and halves after an overshoot.  A step is at
-        most 2e-4 s either way (an unjammed packing has few contacts, hence a small slope;
-        unlimited release steps left 100 of 450 discs as rattlers, porosity 0.35)."""
+        and halves after an overshoot.  Steps are
+        at most 1e-3 s down and 2e-4 s up (an unjammed packing has few contacts, hence a
+        small slope; unlimited release steps left 100 of 450 discs as rattlers, porosity
+        0.35; 2e-4 s down needs over 100 chunks to release a small vessel from 0.9 GPa)."""
         target, tol = -self.spec.isotropic_stress, self.spec.stress_tolerance
         sigma, ratio = self.settle(self.radii(scale))
         hits, gain, last_error = 0, 1.0, None
@@ -319,7 +320,7 @@ class _Genesis:
             last_error = error
             slope = self.affine_slope(scale)
             step = gain * (target - sigma) / slope if slope < 0 else 2e-4 * scale
-            new = scale + float(np.clip(step, -2e-4 * scale, 2e-4 * scale))
+            new = scale + float(np.clip(step, -1e-3 * scale, 2e-4 * scale))
             if new > self.scale_limit:
                 raise RuntimeError(f"genesis: the radius scale needed {new:.4g} exceeds the "
                                    f"prepared limit {self.scale_limit:.4g}: the packing is far "
