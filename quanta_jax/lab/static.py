@@ -83,9 +83,15 @@ _ELASTIC_EFFECTS = ("parallel_bonds", "contact_bonds", "linear_contact")
 def incremental_forces(sim, state, nbrs, params, x):
     """Bond and contact forces and torques (N, 3) at ``state`` displaced by ``x`` = (du_x,
     du_y, dtheta) per disc.  Contacts take ``x`` as their step increment (v dt = x), so the
-    shear springs load incrementally from their stored force; loads and damping are off."""
+    shear springs load incrementally from their stored state; loads and damping are off,
+    and no bond breaks (the bonds intact in ``state`` stay so: an elastic response whose
+    stiffness is homogeneous in the moduli)."""
     model = dataclasses.replace(sim.model, effects=tuple(
         e for e in sim.model.effects if e in _ELASTIC_EFFECTS))
+    unbreakable = jnp.full_like(params.tensile_strength, jnp.inf)
+    params = params.replace(tensile_strength=unbreakable, shear_strength=unbreakable,
+                            contact_bond_normal_strength=unbreakable,
+                            contact_bond_shear_strength=unbreakable)
     s = state.replace(u=state.u + x[:, :2], theta=state.theta + x[:, 2])
     ev = evaluate_forces(model, s, nbrs, params, x[:, :2] / model.dt, x[:, 2] / model.dt)
     return jnp.concatenate([ev.force, ev.torque[:, None]], 1)

@@ -230,10 +230,9 @@ def validate_solid(scene: Scene, add) -> None:
         add("bonding", "a bond effect is listed but no two discs touch within bonding.gap: "
             "check the packing or raise bonding.gap.")
     limits = critical_time_step(scene, discs, bonds)
-    if not limits:
+    if not limits and num.dt is None:
         add("effects", "nothing sets a time scale (no bonds or contacts): give numerics.dt.")
-        if num.dt is None:
-            return
+        return
     if num.dt is not None:
         if not num.dt > 0:
             add("numerics.dt", f"must be > 0 s, got {num.dt}.")
