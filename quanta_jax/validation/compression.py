@@ -9,10 +9,15 @@ from __future__ import annotations
 
 import time
 
+from quanta_jax.lab.genesis import GenesisSpec, cached_genesis
 from quanta_jax.lab.virtual_tests import Loading, uniaxial_compression
+from quanta_jax.validation.figures import error_vs_time
 from quanta_jax.validation.lac_du_bonnet import (
+    HEIGHT,
     LAC_DU_BONNET,
     PLATEN_SPEED,
+    RADIUS_RATIO,
+    WIDTH,
     genesis_line,
     ldb_specimen,
 )
@@ -20,8 +25,51 @@ from quanta_jax.validation.lac_du_bonnet import (
 RATE_TOLERANCE = 0.02  # relative difference of E between the two platen speeds
 
 
+STUDY_R_MIN = (1.2e-3, 0.81e-3, 0.55e-3)  # ~190, ~415, ~900 discs across 31.7 x 63.4 mm
+
+
+def compression_study(precision: str = "float64") -> list:
+    """Resolution vs result vs cost: genesis + uniaxial test at each R_min of STUDY_R_MIN,
+    E, nu and UCS compared with the finest (the converged value is unknown: the finest
+    resolution stands in for it), with the wall time of genesis and test."""
+    rows = []
+    for r_min in STUDY_R_MIN:
+        t0 = time.perf_counter()
+        sp = cached_genesis(GenesisSpec("rectangle", WIDTH, HEIGHT, r_min=r_min,
+                                        r_max=RADIUS_RATIO * r_min,
+                                        contact_modulus=LAC_DU_BONNET.contact_modulus,
+                                        density=LAC_DU_BONNET.density, seed=1))
+        t_gen = sp.meta["wall_time_s"]
+        r = uniaxial_compression(sp.positions, sp.radii, LAC_DU_BONNET,
+                                 Loading(platen_speed=PLATEN_SPEED["coarse"],
+                                         precision=precision))
+        rows.append({"r_min": r_min, "discs": sp.n, "across": WIDTH / (2 * 1.33 * r_min),
+                     "E": r.youngs_modulus, "nu": r.poisson_ratio, "UCS": r.ucs,
+                     "steps": r.info["steps"], "genesis_s": t_gen,
+                     "test_s": r.info["wall_time_s"], "wall": time.perf_counter() - t0})
+    ref = rows[-1]
+    print(f"uniaxial compression study, Lac du Bonnet, {precision}; reference = finest")
+    print(f"{'R_min mm':>8} {'discs':>6} {'across':>6} {'E GPa':>7} {'dE %':>6} {'nu':>6} "
+          f"{'UCS MPa':>8} {'dUCS %':>7} {'steps':>7} {'genesis s':>9} {'test s':>7}")
+    for w in rows:
+        print(f"{1e3 * w['r_min']:8.2f} {w['discs']:6d} {w['across']:6.1f} {w['E'] / 1e9:7.2f} "
+              f"{100 * (w['E'] / ref['E'] - 1):6.1f} {w['nu']:6.3f} {w['UCS'] / 1e6:8.1f} "
+              f"{100 * (w['UCS'] / ref['UCS'] - 1):7.1f} {w['steps']:7d} "
+              f"{w['genesis_s']:9.1f} {w['test_s']:7.1f}")
+    pts = [(f"{w['discs']} discs", w["test_s"], 100 * (w["UCS"] / ref["UCS"] - 1))
+           for w in rows[:-1]]
+    print("figure:", error_vs_time(pts, f"out/compression_study_{precision}.png",
+                                   "uniaxial test: UCS vs the finest resolution",
+                                   "|UCS - UCS_finest| / UCS_finest [%]"))
+    return rows
+
+
 def validate_compression(tier: str = "coarse", precision: str = "float64") -> bool:
-    """Goal: E at platen speeds v and 2 v differs by at most 2 %; 0 < nu < 0.5."""
+    """Goal: E at platen speeds v and 2 v differs by at most 2 %; 0 < nu < 0.5.
+    ``tier='study'``: :func:`compression_study` (resolution vs result vs wall time)."""
+    if tier == "study":
+        compression_study(precision)
+        return True
     t0 = time.perf_counter()
     sp = ldb_specimen("rectangle", tier)
     v = PLATEN_SPEED[tier]
