@@ -14,10 +14,15 @@ from __future__ import annotations
 import dataclasses
 import time
 
+import jax
 import numpy as np
 
 from quanta_jax.driver.run import run
+from quanta_jax.driver.simulation import prepare
+from quanta_jax.lab.genesis import GenesisSpec, cached_genesis
+from quanta_jax.lab.static import linear_response, static_equilibrium
 from quanta_jax.scenes.cases import load_case
+from quanta_jax.scenes.model import Bonding
 from quanta_jax.validation.figures import error_vs_time
 
 LENGTH, HEIGHT, LOAD, MODULUS = 0.201, 0.006, 500.0, 210e9
@@ -49,11 +54,6 @@ def cantilever_scene(rows: int = 6, precision: str = "float32"):
 
 def static_tip(rows: int = 6) -> float:
     """Tip deflection of the same discrete model by a static linear solve (float64)."""
-    import jax
-
-    from quanta_jax.driver.simulation import prepare
-    from quanta_jax.lab.static import static_equilibrium
-
     with jax.enable_x64(True):
         sim = prepare(cantilever_scene(rows, "float64"))
         u, _, _ = jax.jit(lambda p: static_equilibrium(sim, p))(sim.params)
@@ -103,3 +103,57 @@ def validate_cantilever(tier: str = "full", precision: str = "float32") -> bool:
         print(f"figure: {fig}")
     print("goal: within 1 % of Euler-Bernoulli:", "met" if ok else "MISSED")
     return ok
+
+
+def polydisperse_cantilever(r_min: float = 0.5e-3, seed: int = 1) -> dict:
+    """The cantilever on a genesis packing (radii uniform in [R_min, 1.5 R_min]), solved
+    statically (float64): discs with x < 2 R_max are the clamp (fixed), the tip load is
+    shared by the discs within 2 R_max of the free end.  A random packing's modulus is not
+    E_bar, so E_bar is first set (exact one-step rescaling, E is linear in it) to give the
+    packing an axial modulus of 210 GPa, measured on the same beam by a static axial pull
+    (``lab.static.linear_response``); then the tip deflection is compared with
+    Euler-Bernoulli for the span between the clamp's and the tip group's centroids."""
+    r_max = 1.5 * r_min
+    with jax.enable_x64(True):
+        sp = cached_genesis(GenesisSpec("rectangle", LENGTH, HEIGHT, r_min=r_min, r_max=r_max,
+                                        contact_modulus=MODULUS, density=7800.0, seed=seed))
+        pos, rad = sp.positions, sp.radii
+        x = pos[:, 0] - (pos[:, 0] - rad).min()
+        clamp, tip = x < 2 * r_max, x > LENGTH - 2 * r_max
+        base = load_case("cantilever")
+        beam = dataclasses.replace(base.discs[0], packing=None, box=None, radius=None)
+        scene = base.replace(
+            name="cantilever_polydisperse",
+            discs=(dataclasses.replace(beam, name="beam", positions=pos[~clamp],
+                                       radii=rad[~clamp]),
+                   dataclasses.replace(beam, name="clamp", kind="fixed", positions=pos[clamp],
+                                       radii=rad[clamp])),
+            bonding=Bonding(),
+            loads=(dataclasses.replace(base.loads[0], region=(
+                (float(pos[tip, 0].min() - 1e-9), -1.0), (1.0, 1.0))),)).with_numerics(
+            precision="float64")
+        sim = prepare(scene)
+        s = sim.state
+        r0 = np.asarray(s.r0)
+        fixed = np.asarray(s.kind) == 1
+        at_tip = (~fixed) & (r0[:, 0] >= pos[tip, 0].min() - 1e-9)
+        span = float(r0[at_tip, 0].mean() - r0[fixed, 0].mean())
+        # axial modulus of the packing: pull the tip group by delta, clamp held
+        constrained = np.zeros((s.n, 3), bool)
+        constrained[fixed] = True
+        constrained[at_tip, 0] = True
+        moved = np.zeros((s.n, 3))
+        delta = 1e-7
+        moved[at_tip, 0] = delta
+        _, df = jax.jit(lambda p: linear_response(sim, s, None, p, constrained, moved))(
+            sim.params)
+        pull = -float(np.sum(np.asarray(df)[at_tip, 0]))
+        e_packing = pull * span / (HEIGHT * scene.thickness * delta)
+        params = sim.params.replace(bond_modulus=sim.params.bond_modulus * MODULUS / e_packing)
+        u, _, info = jax.jit(lambda p: static_equilibrium(sim, p, tol=1e-12))(params)
+        deflection = -float(np.mean(np.asarray(u)[at_tip, 1]))
+        eb = LOAD * span**3 / (3 * MODULUS * HEIGHT**3 / 12)
+        return {"discs": s.n, "bonds": s.bonds.count, "porosity": sp.meta["porosity"],
+                "span": span, "packing_modulus_at_e_bar_210": e_packing,
+                "deflection": deflection, "euler_bernoulli": eb, "error": deflection / eb - 1,
+                "residual": float(info["relative_residual"])}
