@@ -19,9 +19,9 @@ import numpy as np
 
 from quanta_jax.driver.run import run
 from quanta_jax.driver.simulation import prepare
-from quanta_jax.lab.genesis import GenesisSpec, cached_genesis
 from quanta_jax.lab.static import linear_response, static_equilibrium
 from quanta_jax.scenes.cases import load_case
+from quanta_jax.scenes.geometry import square_packing
 from quanta_jax.scenes.model import Bonding
 from quanta_jax.validation.figures import error_vs_time
 
@@ -96,6 +96,12 @@ def validate_cantilever(tier: str = "full", precision: str = "float32") -> bool:
               f"{m['deflection'] * 1e3:9.5f} {100 * m['error']:7.3f} {m['kinetic_ratio']:8.1e} "
               f"{m['wall']:7.1f} {st * 1e3:11.5f} {100 * (m['deflection'] / st - 1):12.3f}"
               f"  {m['precision']}")
+    if tier in ("full", "study"):
+        m = polydisperse_cantilever()
+        print(f"poly-disperse (radii 0.4-0.5 mm on the 1 mm lattice, static, float64, E_bar "
+              f"set for a 210 GPa axial modulus): tip {m['deflection'] * 1e3:.5f} mm vs "
+              f"Euler-Bernoulli {m['euler_bernoulli'] * 1e3:.5f} mm: "
+              f"{100 * m['error']:+.3f} %")
     if tier == "study":
         fig = error_vs_time(points, f"out/cantilever_study_{precision}.png",
                             f"cantilever tip deflection vs Euler-Bernoulli, {precision}",
@@ -105,21 +111,22 @@ def validate_cantilever(tier: str = "full", precision: str = "float32") -> bool:
     return ok
 
 
-def polydisperse_cantilever(r_min: float = 0.5e-3, seed: int = 1) -> dict:
-    """The cantilever on a genesis packing (radii uniform in [R_min, 1.5 R_min]), solved
-    statically (float64): discs with x < 2 R_max are the clamp (fixed), the tip load is
-    shared by the discs within 2 R_max of the free end.  A random packing's modulus is not
-    E_bar, so E_bar is first set (exact one-step rescaling, E is linear in it) to give the
-    packing an axial modulus of 210 GPa, measured on the same beam by a static axial pull
-    (``lab.static.linear_response``); then the tip deflection is compared with
-    Euler-Bernoulli for the span between the clamp's and the tip group's centroids."""
-    r_max = 1.5 * r_min
+def polydisperse_cantilever(seed: int = 1) -> dict:
+    """The cantilever with poly-disperse discs, solved statically (float64): the 201 x 6
+    square lattice of 1 mm spacing with radii uniform in [0.4, 0.5] mm, bonded to its
+    lattice neighbours (bonding.gap = 0.6 R_min reaches every lattice gap, <= 0.2 mm, and
+    no diagonal one, >= 0.41 mm).  (Genesis does not yet pack a 6 mm-thin vessel: it leaves
+    ~100 discs.)  Discs with x < 1 mm are the clamp (fixed); the tip column shares the load.
+    A packing's modulus is not E_bar, so E_bar is first set (exact one-step rescaling, E is
+    linear in it) to give the beam an axial modulus of 210 GPa, measured on the same beam by
+    a static axial pull (``lab.static.linear_response``); then the tip deflection is
+    compared with Euler-Bernoulli for the span between the clamp and tip columns."""
     with jax.enable_x64(True):
-        sp = cached_genesis(GenesisSpec("rectangle", LENGTH, HEIGHT, r_min=r_min, r_max=r_max,
-                                        contact_modulus=MODULUS, density=7800.0, seed=seed))
-        pos, rad = sp.positions, sp.radii
-        x = pos[:, 0] - (pos[:, 0] - rad).min()
-        clamp, tip = x < 2 * r_max, x > LENGTH - 2 * r_max
+        d = 1e-3
+        rng = np.random.default_rng(seed)
+        pos = square_packing((-d, 0.0), (LENGTH, HEIGHT), d / 2)
+        rad = rng.uniform(0.4e-3, 0.5e-3, len(pos))
+        clamp, tip = pos[:, 0] < 0.0, pos[:, 0] > LENGTH - d
         base = load_case("cantilever")
         beam = dataclasses.replace(base.discs[0], packing=None, box=None, radius=None)
         scene = base.replace(
@@ -128,7 +135,7 @@ def polydisperse_cantilever(r_min: float = 0.5e-3, seed: int = 1) -> dict:
                                        radii=rad[~clamp]),
                    dataclasses.replace(beam, name="clamp", kind="fixed", positions=pos[clamp],
                                        radii=rad[clamp])),
-            bonding=Bonding(),
+            bonding=Bonding(gap=0.6),
             loads=(dataclasses.replace(base.loads[0], region=(
                 (float(pos[tip, 0].min() - 1e-9), -1.0), (1.0, 1.0))),)).with_numerics(
             precision="float64")
@@ -153,7 +160,7 @@ def polydisperse_cantilever(r_min: float = 0.5e-3, seed: int = 1) -> dict:
         u, _, info = jax.jit(lambda p: static_equilibrium(sim, p, tol=1e-12))(params)
         deflection = -float(np.mean(np.asarray(u)[at_tip, 1]))
         eb = LOAD * span**3 / (3 * MODULUS * HEIGHT**3 / 12)
-        return {"discs": s.n, "bonds": s.bonds.count, "porosity": sp.meta["porosity"],
-                "span": span, "packing_modulus_at_e_bar_210": e_packing,
+        return {"discs": s.n, "bonds": s.bonds.count, "span": span,
+                "packing_modulus_at_e_bar_210": e_packing,
                 "deflection": deflection, "euler_bernoulli": eb, "error": deflection / eb - 1,
                 "residual": float(info["relative_residual"])}
