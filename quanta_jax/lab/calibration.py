@@ -30,7 +30,7 @@ import tomllib
 from quanta_jax.lab.elastic import elastic_test
 from quanta_jax.lab.genesis import GenesisSpec, cached_genesis
 from quanta_jax.lab.sweep import set_leaf
-from quanta_jax.lab.virtual_tests import Loading, uniaxial_compression
+from quanta_jax.lab.virtual_tests import Loading, brazilian, uniaxial_compression
 from quanta_jax.scenes.model import Solid
 
 matplotlib.use("Agg")
@@ -231,14 +231,26 @@ def run_study(path, out_dir, log=print) -> dict:
                                                     tolerance=tol.get("ucs", 0.05), log=log)
             report |= {"ucs_converged": ok, "ucs_history": s_hist}
             calibrated = _solid_from_params(solid, params)
+            # the tensile strength that comes with it (Brazilian disc of the same width)
+            disc = cached_genesis(dataclasses.replace(
+                GenesisSpec(**data["specimen"]), shape="disc", height=0.0), log)
+            bz = brazilian(disc.positions, disc.radii, calibrated,
+                           dataclasses.replace(loading, post_peak=0.5))
+            report |= {"brazilian": bz.tensile_strength, "brazilian_discs": disc.n}
         final = uniaxial_compression(sp.positions, sp.radii, calibrated, loading)
         report |= {"final_test": {"youngs_modulus": final.youngs_modulus,
                                   "poisson_ratio": final.poisson_ratio, "ucs": final.ucs},
                    "wall_time_s": time.perf_counter() - t0}
+        if "brazilian" in report:
+            report["brazilian_over_ucs"] = report["brazilian"] / final.ucs
+            log(f"  Brazilian strength {report['brazilian'] / 1e6:.2f} MPa "
+                f"({report['brazilian_discs']} discs); Brazilian / UCS = "
+                f"{report['brazilian_over_ucs']:.3f} (laboratory LdB 9.3 / 200 = 0.047)")
     (out / "calibrated.toml").write_text(tomli_w.dumps({"solid": _solid_dict(calibrated)}))
     (out / "history.json").write_text(json.dumps({"history": history} | report, indent=1,
                                                  default=float))
-    _report_figure(history, final, targets, out / "report.png", report["name"])
+    _report_figure(history or report.get("ucs_history", []), final, targets,
+                   out / "report.png", report["name"])
     return report
 
 
@@ -260,17 +272,21 @@ def _report_figure(history, final, targets, path, title):
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     if history:
         it = [h["iteration"] for h in history]
-        axes[0].semilogy(it, [max(h["loss"], 1e-16) for h in history], "o-")
+        if "loss" in history[0]:
+            axes[0].semilogy(it, [max(h["loss"], 1e-16) for h in history], "o-")
+            axes[0].set_ylabel("loss")
+        else:  # strength scaling: the factor applied so far
+            axes[0].plot(it, [h["tensile_strength"] / 1e6 for h in history], "o-")
+            axes[0].set_ylabel("bond strength sigma_c = tau_c [MPa]")
         axes[0].set_xlabel("iteration")
-        axes[0].set_ylabel("loss")
-        for k in ELASTIC:
+        for k in ELASTIC + ("ucs",):
             if k in history[0]:
-                scale = 1e9 if k == "youngs_modulus" else 1.0
+                scale = {"youngs_modulus": 1e9, "ucs": 1e6}.get(k, 1.0)
                 line, = axes[1].plot(it, [h[k] / scale for h in history], "o-", label=k)
                 if k in targets:
                     axes[1].axhline(targets[k] / scale, color=line.get_color(), ls="--")
         axes[1].set_xlabel("iteration")
-        axes[1].set_ylabel("E [GPa] / nu (dashed: targets)")
+        axes[1].set_ylabel("E [GPa], nu, UCS [MPa] (dashed: targets)")
         axes[1].legend(fontsize=8)
     c = final.curve
     axes[2].plot(1e3 * c.gauge_axial, c.stress / 1e6, label="axial (gauge)")
