@@ -2,7 +2,6 @@
 them, gradients equal to central finite differences (float64), and E close to the dynamic
 test's secant modulus."""
 import jax
-import numpy as np
 import pytest
 
 from quanta_jax.lab.calibration import FreeVariable, apply

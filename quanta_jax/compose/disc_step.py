@@ -69,6 +69,8 @@ class Evaluation:
 
     force: jnp.ndarray  # (N, 2) total incl. damping
     torque: jnp.ndarray
+    damping_force: jnp.ndarray  # the damping part of force / torque
+    damping_torque: jnp.ndarray
     bonds: object
     contacts: object
     losses: dict  # per-step losses (friction, dashpot, breakage) and damping force
@@ -257,9 +259,8 @@ def evaluate_forces(model: DiscModel, state, nbrs, params, v, omega, v_now=None,
             damp_t = damp_t + viscous_damping(state.inertia, omega_now, sp.viscous_damping)
     # damping acts on free discs only: a prescribed disc's force is its reaction (platen load)
     damp_f, damp_t = jnp.where(free[:, None], damp_f, 0.0), jnp.where(free, damp_t, 0.0)
-    losses["damping_power"] = -jnp.sum(jnp.where(free[:, None], damp_f * v_now, 0.0)) \
-        - jnp.sum(jnp.where(free, damp_t * omega_now, 0.0))
-    return Evaluation(force=force + damp_f, torque=torque + damp_t, bonds=bonds,
+    return Evaluation(force=force + damp_f, torque=torque + damp_t, damping_force=damp_f,
+                      damping_torque=damp_t, bonds=bonds,
                       contacts=contacts, losses=losses, strain=strain, pair_stress=pair_stress,
                       bond_loads=bond_loads, contact_force=contact_force)
 
@@ -298,7 +299,8 @@ def build_disc_step(model: DiscModel):
 
     def init(state, nbrs, params):
         ev = evaluate_forces(model, state, nbrs, params, state.v, state.omega)
-        return state.replace(force=ev.force, torque=ev.torque, bonds=ev.bonds,
+        return state.replace(force=ev.force, torque=ev.torque, damping_force=ev.damping_force,
+                             damping_torque=ev.damping_torque, bonds=ev.bonds,
                              contacts=ev.contacts)
 
     def step(state, nbrs, params):
@@ -330,14 +332,22 @@ def build_disc_step(model: DiscModel):
         ev = evaluate_forces(model, moved, nbrs, params, v_half, w_half, v_pred, w_pred)
         e = state.energy
         power = external_power(model, moved, params, v_half, state.force, ev.force)
+        v_new = v_half + 0.5 * dtc * ev.force * inv_m[:, None]
+        w_new = w_half + 0.5 * dtc * ev.torque * inv_i
+        # exact kinetic-energy share of the damping in each half kick: F_d . mean velocity
+        damped = 0.25 * dtc * (
+            jnp.sum(state.damping_force * (state.v + v_half))
+            + jnp.sum(state.damping_torque * (state.omega + w_half))
+            + jnp.sum(ev.damping_force * (v_half + v_new))
+            + jnp.sum(ev.damping_torque * (w_half + w_new)))
         energy = e.replace(external_work=e.external_work + dtc * power,
-                           damping=e.damping + dtc * ev.losses["damping_power"],
+                           damping=e.damping - damped,
                            friction=e.friction + ev.losses["friction"],
                            dashpot=e.dashpot + ev.losses["dashpot"],
                            breakage=e.breakage + ev.losses["breakage"])
-        new = moved.replace(v=v_half + 0.5 * dtc * ev.force * inv_m[:, None],
-                            omega=w_half + 0.5 * dtc * ev.torque * inv_i,
-                            force=ev.force, torque=ev.torque, bonds=ev.bonds,
+        new = moved.replace(v=v_new, omega=w_new, force=ev.force, torque=ev.torque,
+                            damping_force=ev.damping_force,
+                            damping_torque=ev.damping_torque, bonds=ev.bonds,
                             contacts=ev.contacts, energy=energy)
         return new, nbrs
 

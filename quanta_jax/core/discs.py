@@ -89,7 +89,8 @@ class DiscState:
     ``omega`` spin [rad/s]; ``radius`` [m];
     ``mass`` [kg]; ``inertia`` [kg m^2]; ``kind`` (:class:`DiscKind`); ``material`` index;
     ``force``/``torque`` the last evaluated totals (contacts, bonds, loads, damping; on fixed
-    and prescribed discs these are the reactions), ``t`` [s], ``step``.
+    and prescribed discs these are the reactions), ``damping_force``/``damping_torque`` the
+    damping part of them (for exact energy accounting), ``t`` [s], ``step``.
     """
 
     r0: jnp.ndarray
@@ -106,6 +107,8 @@ class DiscState:
     material: jnp.ndarray
     force: jnp.ndarray
     torque: jnp.ndarray
+    damping_force: jnp.ndarray
+    damping_torque: jnp.ndarray
     bonds: BondState
     contacts: ContactState
     energy: EnergyLedger

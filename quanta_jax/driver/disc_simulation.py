@@ -81,6 +81,7 @@ def initial_disc_state(scene: Scene, discs: dict, bonds: np.ndarray, dtype) -> D
         inertia=jnp.asarray(inertia, dtype),
         kind=jnp.asarray(np.array([int(_KINDS[g.kind]) for g in groups], np.int32)),
         material=jnp.asarray(mat), force=jnp.zeros((n, 2), dtype), torque=jnp.zeros(n, dtype),
+        damping_force=jnp.zeros((n, 2), dtype), damping_torque=jnp.zeros(n, dtype),
         bonds=bond_state, contacts=ContactState(shear=jnp.zeros(0, dtype),
                                                 key=jnp.zeros(0, jnp.int32)),
         energy=EnergyLedger(zero, zero, zero, zero, zero),
