@@ -28,8 +28,7 @@ def _internal(sim, params, x):
     n = sim.state.n
     s = sim.state.replace(u=x[:, :2], theta=x[:, 2], u_lo=jnp.zeros_like(sim.state.u),
                           theta_lo=jnp.zeros_like(sim.state.theta))
-    bonds_only = sim.model.__class__(**{**sim.model.__dict__, "effects": (
-        sim.model.bond_effect,)})
+    bonds_only = dataclasses.replace(sim.model, effects=(sim.model.bond_effect,))
     zero_v = jnp.zeros((n, 2), x.dtype)
     ev = evaluate_forces(bonds_only, s, None, params, zero_v, jnp.zeros(n, x.dtype))
     return jnp.concatenate([ev.force, ev.torque[:, None]], 1)
