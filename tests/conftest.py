@@ -1,6 +1,7 @@
 import pytest
 
 from quanta_jax.scenes.model import Group, Material, Numerics, Scene, SceneDomain
+from quanta_jax.scenes.validate import SceneError, validate
 
 
 def small_tank(**numerics):
@@ -21,3 +22,12 @@ def small_tank(**numerics):
 @pytest.fixture
 def tank_scene():
     return small_tank()
+
+
+def assert_refused(scene, field, hint):
+    """``scene`` is refused before compute with an error naming ``field`` and ``hint``."""
+    with pytest.raises(SceneError) as err:
+        validate(scene)
+    text = str(err.value)
+    assert field in text, text
+    assert hint in text, text

@@ -6,6 +6,7 @@ import pytest
 from quanta_jax.scenes.model import Scene
 from quanta_jax.scenes.validate import SceneError, validate
 from quanta_jax.validation.cantilever import cantilever_scene
+from tests.conftest import assert_refused
 
 BASE = cantilever_scene(rows=2)
 
@@ -60,12 +61,7 @@ CASES = {
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_invalid_disc_scene_names_field_and_fix(name):
-    scene, field, hint = CASES[name]
-    with pytest.raises(SceneError) as err:
-        validate(scene)
-    text = str(err.value)
-    assert field in text, text
-    assert hint in text, text
+    assert_refused(*CASES[name])
 
 
 def test_disc_scene_toml_round_trip():

@@ -5,7 +5,7 @@ import pytest
 
 from quanta_jax.scenes.model import Scene, SceneFormatError
 from quanta_jax.scenes.validate import SceneError, validate
-from tests.conftest import small_tank
+from tests.conftest import assert_refused, small_tank
 
 
 def _mat(scene, **kw):
@@ -59,12 +59,7 @@ CASES = {
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_invalid_scene_names_field_and_fix(name):
-    scene, field, hint = CASES[name]
-    with pytest.raises(SceneError) as err:
-        validate(scene)
-    text = str(err.value)
-    assert field in text, text
-    assert hint in text, text
+    assert_refused(*CASES[name])
 
 
 def test_valid_scene_passes():

@@ -26,6 +26,7 @@ import jax.numpy as jnp
 from jax import lax
 from jax.ops import segment_sum
 
+from quanta_jax.compose.disc_effects import BOND_EFFECTS
 from quanta_jax.core.compensated import compensated_add
 from quanta_jax.core.discs import DiscKind
 from quanta_jax.core.neighbours import NeighbourFns
@@ -60,7 +61,7 @@ class DiscModel:
 
     @property
     def bond_effect(self):
-        return next((e for e in ("parallel_bonds", "contact_bonds") if e in self.effects), None)
+        return next((e for e in BOND_EFFECTS if e in self.effects), None)
 
 
 @dataclasses.dataclass
