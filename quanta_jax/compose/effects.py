@@ -7,7 +7,8 @@ An effect contributes in up to three stages of one rate evaluation (one pair geo
 * ``acceleration``: an addition to dv/dt, as pair terms (:class:`PairTerms`) or a
   per-particle array;
 * ``density_rate``: pair terms of d rho/dt, evaluated with the velocity predicted half a
-  step ahead (see ``quanta_jax.compose.integrators``).
+  step ahead (see ``quanta_jax.compose.integrators``);
+* ``drift``: pair terms of a correction to the drift velocity (XSPH).
 
 Pair terms of all effects are added pair by pair and scattered once per stage.
 
@@ -22,7 +23,18 @@ from typing import Callable, Optional
 
 import jax.numpy as jnp
 
-from quanta_jax.physics.sph import artificial_viscosity, continuity, pressure, viscosity, walls
+from quanta_jax.physics.sph import (
+    artificial_viscosity,
+    continuity,
+    density_diffusion,
+    morris_walls,
+    pressure,
+    repulsive_walls,
+    summation_density,
+    viscosity,
+    walls,
+    xsph,
+)
 from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE
 
 
@@ -35,7 +47,8 @@ class Context:
     pairs: object
     w: jnp.ndarray  # kernel value per pair
     dw: jnp.ndarray  # dW/dr per pair
-    h: float
+    h: object  # the scene's h, or h_ij per pair with smoothing-length evolution
+    kernel: object
     is_fluid: jnp.ndarray
     g: jnp.ndarray  # body acceleration now (zeros without the body_force effect)
     eos: tuple  # EOS name per material
@@ -49,8 +62,10 @@ class Effect:
     fields: Optional[Callable] = None
     acceleration: Optional[Callable] = None
     density_rate: Optional[Callable] = None
+    drift: Optional[Callable] = None
     requires: tuple = ()
     wall_model: bool = False
+    evolves_wall_density: bool = False  # walls integrate continuity too (Morris 1997)
 
 
 def material_values(ctx: Context, leaf):
@@ -84,8 +99,44 @@ def inverse_equation_of_state(ctx: Context, p):
     return _per_material_eos(ctx, p, 1)
 
 
+def both_fluid(ctx):
+    """Per pair: are both particles fluid?"""
+    return (ctx.is_fluid[ctx.pairs.i] & ctx.is_fluid[ctx.pairs.j]).astype(ctx.w.dtype)
+
+
+def _summation_density_fields(ctx):
+    s = ctx.state
+    h_self = ctx.h if s.h is None else s.h
+    rho = summation_density.shepard_summation_density(
+        ctx.pairs, ctx.w, ctx.kernel.w(jnp.zeros_like(s.rho), h_self), s.rho, s.mass)
+    return {"rho": jnp.where(ctx.is_fluid, rho, s.rho)}
+
+
+def _density_diffusion_rate(ctx, v):
+    f, s = ctx.fields, ctx.state
+    return density_diffusion.density_diffusion_rate(
+        ctx.pairs, ctx.dw, ctx.h, f["rho"], s.mass, material_values(ctx, ctx.params.sound_speed),
+        ctx.params.density_diffusion, both_fluid(ctx))
+
+
+def _xsph_drift(ctx, v):
+    return xsph.xsph_correction(ctx.pairs, ctx.w, v, ctx.fields["rho"], ctx.state.mass,
+                                ctx.params.xsph_epsilon, both_fluid(ctx))
+
+
+def _repulsive_wall_acceleration(ctx):
+    return repulsive_walls.repulsive_wall_acceleration(
+        ctx.pairs, ctx.is_fluid, ctx.params.wall_repulsion, ctx.params.wall_repulsion_distance)
+
+
+def _morris_fields(ctx):
+    s = ctx.state
+    return {"visc_pair_scale": morris_walls.morris_velocity_scale(
+        ctx.pairs, ctx.is_fluid, s.wall_normal, s.wall_depth)}
+
+
 def _pressure_fields(ctx):
-    return {"p": equation_of_state(ctx, ctx.state.rho)}
+    return {"p": equation_of_state(ctx, ctx.fields["rho"])}
 
 
 def _pressure_acceleration(ctx):
@@ -101,7 +152,8 @@ def _viscous_acceleration(ctx):
     f, s = ctx.fields, ctx.state
     nu = material_values(ctx, ctx.params.kinematic_viscosity)
     return viscosity.laminar_viscous_acceleration(ctx.pairs, ctx.dw, ctx.h, f["v_visc"],
-                                                  f["rho"], s.mass, nu)
+                                                  f["rho"], s.mass, nu,
+                                                  f.get("visc_pair_scale"))
 
 
 def _artificial_viscous_acceleration(ctx):
@@ -129,8 +181,16 @@ def _adami_fields(ctx):
 
 # Registry order is the order of the fields stage.
 EFFECTS: dict[str, Effect] = {e.name: e for e in (
+    Effect("summation_density", "summation density with Shepard normalisation "
+           "(Monaghan 1982; Randles & Libersky 1996)", fields=_summation_density_fields),
     Effect("continuity", "continuity density rate (Libersky & Petschek 1991)",
            density_rate=_continuity_density_rate),
+    Effect("delta_sph", "density diffusion, delta in the parameters (Molteni & Colagrossi "
+           "2009)", density_rate=_density_diffusion_rate, requires=("continuity",)),
+    Effect("xsph", "XSPH drift-velocity smoothing, eps in the parameters (Monaghan 1989)",
+           drift=_xsph_drift),
+    Effect("smoothing_length_evolution", "per-particle h with dh/dt = -h/(2 rho) drho/dt "
+           "(Monaghan 1988)"),
     Effect("pressure", "equation of state and symmetric pressure gradient (Monaghan 1992)",
            fields=_pressure_fields, acceleration=_pressure_acceleration),
     Effect("viscosity", "laminar viscosity (Morris, Fox & Zhu 1997)",
@@ -142,4 +202,9 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in (
     Effect("adami_walls", "generalized wall: extrapolated pressure, no-slip velocity "
            "(Adami, Hu & Adams 2012)", fields=_adami_fields, requires=("pressure",),
            wall_model=True),
+    Effect("morris_walls", "virtual particles with extrapolated no-slip velocity and "
+           "continuity density (Morris, Fox & Zhu 1997)", fields=_morris_fields,
+           wall_model=True, evolves_wall_density=True),
+    Effect("repulsive_walls", "repulsive boundary particles, D and r0 in the parameters "
+           "(Monaghan 1994)", acceleration=_repulsive_wall_acceleration, wall_model=True),
 )}

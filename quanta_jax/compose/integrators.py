@@ -12,7 +12,12 @@ cf. Adami, Hu & Adams 2013, J. Comput. Phys. 241:292, eq. 13-15):
     D^{n+1}   = D(r^{n+1}, v^{n+1} + dt/2 a^{n+1})
 
 so the density moves with the time-centred velocity, and a and D share one pair geometry
-(one neighbour pass per step).  Using the previous step's velocity in D instead lags the
+(one neighbour pass per step).  Optional parts, present only when the scene's effects ask
+for them: the XSPH correction (Monaghan 1992) is added to the drift velocity, r^{n+1} =
+r^n + dt (v^{n+1/2} + dv_xsph^n); a summation density replaces rho^{n+1} by its value at
+r^{n+1}; the smoothing length advances as h^{n+1} = h^n + dt dh^n alongside rho.
+
+Using the previous step's velocity in D instead lags the
 acoustic feedback and makes a resting tank blow up (measured: hydrostatic tank, t ~ 0.8).
 Walls are fixed in space; their velocity is a boundary value (e.g. a sliding lid).
 """
@@ -26,27 +31,36 @@ from quanta_jax.core.state import Kind
 def kick_drift_kick(rates_fn, domain, neighbour_update, dt: float):
     """Returns ``init(state, nbrs, params)`` and ``step(state, nbrs, params)``.
 
-    ``rates_fn(state, nbrs, params, lookahead) -> (dv, drho)``.
+    ``rates_fn(state, nbrs, params, lookahead) -> dict`` with ``dv`` and ``drho`` and,
+    where the effects produce them, ``rho`` (summation density), ``drift`` (XSPH) and
+    ``dh`` (smoothing-length rate).
     """
+
+    def store(state, rates):
+        # rates become state fields of the same name; a summation density is a new rho
+        return state.replace(**rates)
 
     def init(state, nbrs, params):
         dtc = jnp.asarray(dt, state.r.dtype)
-        dv, drho = rates_fn(state, nbrs, params, 0.5 * dtc)
-        return state.replace(dv=dv, drho=drho)
+        return store(state, rates_fn(state, nbrs, params, 0.5 * dtc))
 
     def step(state, nbrs, params):
         dtc = jnp.asarray(dt, state.r.dtype)
         v_half = state.v + 0.5 * dtc * state.dv
+        v_drift = v_half if state.drift is None else v_half + state.drift
         # wall particles stay put: their velocity is the wall's surface velocity (a lid)
         moves = (state.kind == Kind.FLUID)[:, None]
-        r = domain.wrap(jnp.where(moves, state.r + dtc * v_half, state.r))
+        r = domain.wrap(jnp.where(moves, state.r + dtc * v_drift, state.r))
         nbrs = neighbour_update(r, nbrs)
         step_no = state.step + 1
         # time from the step count: accumulating t += dt drifts in float32
         state = state.replace(r=r, v=v_half, rho=state.rho + dtc * state.drho,
                               t=step_no.astype(dtc.dtype) * dtc, step=step_no)
+        if state.h is not None:
+            state = state.replace(h=state.h + dtc * state.dh)
         # v_half + dt a^{n+1} = v^{n+1} + dt/2 a^{n+1}
-        dv, drho = rates_fn(state, nbrs, params, dtc)
-        return state.replace(v=v_half + 0.5 * dtc * dv, dv=dv, drho=drho), nbrs
+        rates = rates_fn(state, nbrs, params, dtc)
+        state = store(state, rates)
+        return state.replace(v=v_half + 0.5 * dtc * rates["dv"]), nbrs
 
     return init, step

@@ -18,6 +18,7 @@ from quanta_jax.core.space import Domain
 from quanta_jax.core.state import Kind
 from quanta_jax.physics.body_force import ramped_body_force
 from quanta_jax.physics.sph.kernels import Kernel
+from quanta_jax.physics.sph.smoothing_length import smoothing_length_rate
 
 
 @dataclasses.dataclass(frozen=True)
@@ -36,19 +37,24 @@ class StepModel:
     def chosen(self):
         return [EFFECTS[name] for name in EFFECTS if name in self.effects]
 
+    def has(self, stage: str) -> bool:
+        return any(getattr(e, stage) is not None for e in self.chosen)
+
 
 def evaluate_fields(model: StepModel, state, nbrs, params) -> Context:
     """Pair geometry, kernel values and the fields stage of every chosen effect."""
     pairs = pair_geometry(model.domain, nbrs, state.r)
     with jax.named_scope("kernel"):
-        w = jnp.where(pairs.mask, model.kernel.w(pairs.dist, model.h), 0.0)
-        dw = jnp.where(pairs.mask, model.kernel.dw(pairs.dist, model.h), 0.0)
+        # per-pair h_ij = (h_i + h_j) / 2 with smoothing-length evolution, else the scene's h
+        h = model.h if state.h is None else 0.5 * (state.h[pairs.i] + state.h[pairs.j])
+        w = jnp.where(pairs.mask, model.kernel.w(pairs.dist, h), 0.0)
+        dw = jnp.where(pairs.mask, model.kernel.dw(pairs.dist, h), 0.0)
     if "body_force" in model.effects:
         with jax.named_scope("body_force"):
             g = ramped_body_force(params.body_force, state.t, params.body_force_ramp)
     else:
         g = jnp.zeros(2, state.r.dtype)
-    ctx = Context(state=state, params=params, pairs=pairs, w=w, dw=dw, h=model.h,
+    ctx = Context(state=state, params=params, pairs=pairs, w=w, dw=dw, h=h, kernel=model.kernel,
                   is_fluid=state.kind == Kind.FLUID, g=g.astype(state.r.dtype),
                   eos=model.eos, fields={"p": jnp.zeros_like(state.rho), "rho": state.rho,
                                          "v_visc": state.v})
@@ -60,24 +66,39 @@ def evaluate_fields(model: StepModel, state, nbrs, params) -> Context:
 
 
 def build_rates(model: StepModel):
-    """``rates(state, nbrs, params, lookahead) -> (dv, drho)`` of exactly ``model.effects``.
+    """``rates(state, nbrs, params, lookahead) -> dict`` of exactly ``model.effects``.
 
     Accelerations use the state as given; density rates use the velocity predicted
     ``lookahead`` seconds ahead with the new acceleration (v + lookahead * dv), so that the
-    density is advanced with a time-centred velocity (see the integrator).
+    density is advanced with a time-centred velocity (see the integrator).  The dict holds
+    ``dv`` and ``drho``, plus ``rho`` with a summation density, ``drift`` with XSPH (from
+    the end-of-step velocity v + lookahead/2 dv) and ``dh`` with smoothing-length evolution.
     """
+    names = lambda stage: [e.name for e in model.chosen if getattr(e, stage) is not None]  # noqa: E731
+    # a wall model may let wall densities evolve (Morris 1997); otherwise walls keep theirs
+    walls_evolve = any(e.evolves_wall_density for e in model.chosen)
 
     def rates(state, nbrs, params, lookahead):
         ctx = evaluate_fields(model, state, nbrs, params)
         fluid = ctx.is_fluid
-        dv = _sum_stage(ctx, [e.name for e in model.chosen if e.acceleration is not None],
-                        lambda e: e.acceleration(ctx), jnp.zeros_like(state.v))
+        dv = _sum_stage(ctx, names("acceleration"), lambda e: e.acceleration(ctx),
+                        jnp.zeros_like(state.v))
         # only fluid particles move freely; walls keep their prescribed velocity
         dv = dv * fluid[:, None]
         v_ahead = state.v + lookahead * dv
-        drho = _sum_stage(ctx, [e.name for e in model.chosen if e.density_rate is not None],
-                          lambda e: e.density_rate(ctx, v_ahead), jnp.zeros_like(state.rho))
-        return dv, drho * fluid
+        drho = _sum_stage(ctx, names("density_rate"), lambda e: e.density_rate(ctx, v_ahead),
+                          jnp.zeros_like(state.rho))
+        out = {"dv": dv, "drho": drho if walls_evolve else drho * fluid}
+        if "summation_density" in model.effects:
+            out["rho"] = ctx.fields["rho"]
+        if model.has("drift"):
+            v_end = state.v + 0.5 * lookahead * dv
+            out["drift"] = _sum_stage(ctx, names("drift"), lambda e: e.drift(ctx, v_end),
+                                      jnp.zeros_like(state.v)) * fluid[:, None]
+        if state.h is not None:
+            with jax.named_scope("smoothing_length_evolution"):
+                out["dh"] = smoothing_length_rate(state.h, ctx.fields["rho"], drho) * fluid
+        return out
 
     return rates
 

@@ -23,6 +23,10 @@ class Params:
     body_force: (2,) acceleration g [m/s^2]
     body_force_ramp: () time over which g is ramped smoothly from 0 [s] (0 = no ramp)
     av_alpha, av_beta: () artificial viscosity coefficients (Monaghan & Gingold 1983)
+    density_diffusion: () delta of the delta-SPH term (Molteni & Colagrossi 2009)
+    xsph_epsilon: () eps of the XSPH correction (Monaghan 1989)
+    wall_repulsion, wall_repulsion_distance: () D [m^2/s^2] and r0 [m] of repulsive
+    boundary particles (Monaghan 1994)
     """
 
     rest_density: jnp.ndarray
@@ -34,6 +38,10 @@ class Params:
     body_force_ramp: jnp.ndarray
     av_alpha: jnp.ndarray
     av_beta: jnp.ndarray
+    density_diffusion: jnp.ndarray
+    xsph_epsilon: jnp.ndarray
+    wall_repulsion: jnp.ndarray
+    wall_repulsion_distance: jnp.ndarray
 
 
 @pytree_dataclass

@@ -7,6 +7,7 @@ for its first half kick (one pair pass per step).
 from __future__ import annotations
 
 import enum
+from typing import Optional
 
 import jax.numpy as jnp
 
@@ -28,6 +29,12 @@ class ParticleState:
     [kg/m^3], ``mass`` [kg per metre of depth], ``kind`` (see :class:`Kind`), ``material``
     index into the per-material parameter arrays, ``dv``/``drho`` the last evaluated rates,
     ``t`` time [s], ``step`` step counter.
+
+    Optional fields are ``None`` unless a scene's effects need them (so a scene pays only
+    for what it lists): ``drift`` the XSPH velocity correction of the last evaluation
+    [m/s]; ``h`` per-particle smoothing length [m] and ``dh`` its rate (smoothing-length
+    evolution); ``wall_normal`` (N, 2) inward unit normal and ``wall_depth`` (N,) depth
+    below the wall surface of wall particles [m] (Morris 1997 walls).
     """
 
     r: jnp.ndarray
@@ -40,6 +47,11 @@ class ParticleState:
     drho: jnp.ndarray
     t: jnp.ndarray
     step: jnp.ndarray
+    drift: Optional[jnp.ndarray] = None
+    h: Optional[jnp.ndarray] = None
+    dh: Optional[jnp.ndarray] = None
+    wall_normal: Optional[jnp.ndarray] = None
+    wall_depth: Optional[jnp.ndarray] = None
 
     @property
     def n(self) -> int:

@@ -16,6 +16,7 @@ from quanta_jax.core.space import Domain
 from quanta_jax.core.state import Kind, ParticleState
 from quanta_jax.driver.guards import fluid_health
 from quanta_jax.physics.sph.kernels import get_kernel
+from quanta_jax.physics.sph.morris_walls import wall_normals
 from quanta_jax.scenes.derived import (
     cutoff,
     group_positions,
@@ -77,14 +78,25 @@ def scene_params(scene: Scene, dtype) -> Params:
         body_force_ramp=jnp.asarray(scene.body_force_ramp, dtype),
         av_alpha=jnp.asarray(scene.artificial_viscosity[0], dtype),
         av_beta=jnp.asarray(scene.artificial_viscosity[1], dtype),
+        density_diffusion=jnp.asarray(scene.density_diffusion, dtype),
+        xsph_epsilon=jnp.asarray(scene.xsph_epsilon, dtype),
+        wall_repulsion=jnp.asarray(scene.wall_repulsion, dtype),
+        wall_repulsion_distance=jnp.asarray(
+            scene.wall_repulsion_distance or scene.numerics.dx, dtype),
     )
 
 
 def initial_state(scene: Scene, dtype) -> ParticleState:
     """Particles of every group, in group order."""
-    r, v, kind, mat, rho = [], [], [], [], []
+    r, v, kind, mat, rho, normal, depth = [], [], [], [], [], [], []
     for g in scene.groups:
         pts = group_positions(scene, g)
+        if g.kind == "wall":
+            nrm, dep = wall_normals(pts, *(np.asarray(c, np.float64) for c in g.box))
+        else:
+            nrm, dep = np.zeros_like(pts), np.zeros(len(pts))
+        normal.append(nrm)
+        depth.append(dep)
         n = len(pts)
         m = scene.material_index(g.material)
         r.append(pts)
@@ -100,6 +112,14 @@ def initial_state(scene: Scene, dtype) -> ParticleState:
         kind=jnp.asarray(np.concatenate(kind)), material=jnp.asarray(np.concatenate(mat)),
         dv=jnp.zeros((n, 2), dtype), drho=jnp.zeros(n, dtype),
         t=jnp.asarray(0.0, dtype), step=jnp.asarray(0, jnp.int32))
+    if "smoothing_length_evolution" in scene.effects:
+        h = jnp.full(n, smoothing_length(scene), dtype)
+        state = state.replace(h=h, dh=jnp.zeros_like(h))
+    if "morris_walls" in scene.effects:
+        state = state.replace(wall_normal=jnp.asarray(np.concatenate(normal), dtype),
+                              wall_depth=jnp.asarray(np.concatenate(depth), dtype))
+    if "xsph" in scene.effects:
+        state = state.replace(drift=jnp.zeros((n, 2), dtype))
     return state
 
 

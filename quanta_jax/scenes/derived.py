@@ -15,8 +15,19 @@ def smoothing_length(scene: Scene) -> float:
     return scene.numerics.h_over_dx * scene.numerics.dx
 
 
+def smoothing_length_growth(scene: Scene) -> float:
+    """Largest h / h0 a run can reach.  With smoothing-length evolution h^2 rho is invariant
+    (d(h^2 rho)/dt = 0), and the density guard keeps rho >= (1 - max_density_variation)
+    rho0, so h <= h0 / sqrt(1 - max_density_variation) (2 % margin for the time stepping)."""
+    if "smoothing_length_evolution" not in scene.effects:
+        return 1.0
+    return 1.02 / math.sqrt(1.0 - scene.numerics.max_density_variation)
+
+
 def cutoff(scene: Scene) -> float:
-    return KERNELS[scene.numerics.kernel].support * smoothing_length(scene)
+    """Neighbour cutoff: the kernel support at the largest h the run can reach."""
+    return (KERNELS[scene.numerics.kernel].support * smoothing_length(scene)
+            * smoothing_length_growth(scene))
 
 
 def wall_layers_needed(scene: Scene) -> int:

@@ -192,6 +192,10 @@ class Scene:
     body_force: tuple = (0.0, 0.0)
     body_force_ramp: float = 0.0
     artificial_viscosity: tuple = (0.0, 0.0)  # (alpha, beta), with the effect of that name
+    density_diffusion: float = 0.1  # delta, with the effect 'delta_sph'
+    xsph_epsilon: float = 0.5  # eps, with the effect 'xsph'
+    wall_repulsion: float = 0.0  # D [m^2/s^2], with the effect 'repulsive_walls'
+    wall_repulsion_distance: Optional[float] = None  # r0 [m]; None: the spacing dx
     thickness: float = 1.0  # out-of-plane thickness of discs [m]
     local_damping: float = 0.0  # alpha, with the effect 'local_damping'
     viscous_damping: float = 0.0  # c [1/s], with the effect 'viscous_damping'

@@ -71,6 +71,34 @@ def _validate_run_control(num, add) -> None:
         add("numerics.precision", f"must be one of {PRECISIONS}, got {num.precision!r}.")
 
 
+def _validate_sph_options(scene: Scene, add) -> None:
+    """Density, drift, smoothing-length and wall-model choices and their coefficients."""
+    eff = scene.effects
+    if "summation_density" in eff and "continuity" in eff:
+        add("effects", "lists both 'summation_density' and 'continuity': choose one way to "
+            "get the density.")
+    if not any(e in eff for e in ("summation_density", "continuity")):
+        add("effects", "has no density equation: add 'continuity' (or 'summation_density').")
+    if not 0 < scene.density_diffusion <= 1:
+        add("density_diffusion", f"delta must lie in (0, 1], got {scene.density_diffusion}; "
+            "0.1 is usual.")
+    if not 0 < scene.xsph_epsilon <= 1:
+        add("xsph_epsilon", f"must lie in (0, 1], got {scene.xsph_epsilon}; 0.5 is usual.")
+    models = [e for e in eff if e in EFFECTS and EFFECTS[e].wall_model]
+    if len(models) > 1:
+        add("effects", f"lists several wall models {models}: keep one.")
+    if "repulsive_walls" in eff and not scene.wall_repulsion > 0:
+        add("wall_repulsion", "effects lists 'repulsive_walls' but D = wall_repulsion is "
+            f"{scene.wall_repulsion}: set it to about the largest squared speed [m^2/s^2] "
+            "(Monaghan 1994 uses 5 g H).")
+    r0 = scene.wall_repulsion_distance
+    if r0 is not None and not r0 > 0:
+        add("wall_repulsion_distance", f"r0 must be > 0 m, got {r0}; omit it to use dx.")
+    if "smoothing_length_evolution" in eff and not 0 < scene.numerics.max_density_variation < 0.9:
+        add("numerics.max_density_variation", "must lie in (0, 0.9) with "
+            "'smoothing_length_evolution': it bounds how far h may grow (the neighbour cutoff).")
+
+
 def _validate_fluid(scene: Scene, add, P) -> None:
     num = scene.numerics
 
@@ -160,6 +188,7 @@ def _validate_fluid(scene: Scene, add, P) -> None:
             m.viscosity == 0 for m in scene.materials):
         add("effects", "lists 'viscosity' but every material has viscosity = 0: set "
             "materials[].viscosity or drop the effect.")
+    _validate_sph_options(scene, add)
 
     # groups
     gnames = [g.name for g in scene.groups]
@@ -207,7 +236,8 @@ def _validate_fluid(scene: Scene, add, P) -> None:
                 add(f"{f}.layers", f"must be >= 1, got {g.layers}.")
                 ok = False
             elif dx_ok and num.kernel in KERNELS and g.layers is not None \
-                    and g.layers < wall_layers_needed(scene):
+                    and g.layers < wall_layers_needed(scene) \
+                    and "repulsive_walls" not in scene.effects:  # one row is Monaghan's
                 add(f"{f}.layers", f"= {g.layers} rows are fewer than the kernel support needs "
                     f"({wall_layers_needed(scene)}): fluid at the wall would lack support.")
         if not dx_ok:

@@ -1,0 +1,26 @@
+"""Repulsive boundary particles (Monaghan 1994, J. Comput. Phys. 110:399, eq. 3.1-3.2):
+
+    f_ij = D [ (r0 / r)^p1 - (r0 / r)^p2 ] r_ij / r^2   for r < r0, else 0,
+
+an acceleration on fluid particle i from wall particle j (Lennard-Jones-like, p1 = 12,
+p2 = 4).  D is of the order of the largest squared velocity (Monaghan uses 5 g H for a dam
+break); r0 is the initial spacing.  This is QUANTA's wall for its cavity and Poiseuille
+runs.  The wall particles take part in the other sums with their fixed rest density, so
+the pressure next to the wall is under-resolved (the known weakness of this model).
+"""
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+from quanta_jax.core.neighbours import Pairs, PairTerms
+
+P1, P2 = 12, 4
+
+
+def repulsive_wall_acceleration(pairs: Pairs, is_fluid, strength, r0):
+    s = r0 / pairs.dist
+    f = jnp.where(pairs.dist < r0, strength * (s**P1 - s**P2) / pairs.dist**2, 0.0)
+    fi, fj = is_fluid[pairs.i], is_fluid[pairs.j]
+    push = (f * (fi & ~fj))[:, None] * pairs.dr  # wall j pushes fluid i along r_i - r_j
+    pull = (f * (fj & ~fi))[:, None] * pairs.dr
+    return PairTerms(push, -pull)
