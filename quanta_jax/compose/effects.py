@@ -132,7 +132,7 @@ def _repulsive_wall_acceleration(ctx):
 def _morris_fields(ctx):
     s = ctx.state
     return {"visc_pair_scale": morris_walls.morris_velocity_scale(
-        ctx.pairs, ctx.is_fluid, s.wall_normal, s.wall_depth)}
+        ctx.pairs, ctx.is_fluid, s.wall_normal, s.wall_depth, ctx.params.morris_beta_max)}
 
 
 def _pressure_fields(ctx):

@@ -27,6 +27,7 @@ class Params:
     xsph_epsilon: () eps of the XSPH correction (Monaghan 1989)
     wall_repulsion, wall_repulsion_distance: () D [m^2/s^2] and r0 [m] of repulsive
     boundary particles (Monaghan 1994)
+    morris_beta_max: () cap of the no-slip extrapolation factor (Morris et al. 1997)
     """
 
     rest_density: jnp.ndarray
@@ -42,6 +43,7 @@ class Params:
     xsph_epsilon: jnp.ndarray
     wall_repulsion: jnp.ndarray
     wall_repulsion_distance: jnp.ndarray
+    morris_beta_max: jnp.ndarray
 
 
 @pytree_dataclass

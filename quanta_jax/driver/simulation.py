@@ -83,6 +83,7 @@ def scene_params(scene: Scene, dtype) -> Params:
         wall_repulsion=jnp.asarray(scene.wall_repulsion, dtype),
         wall_repulsion_distance=jnp.asarray(
             scene.wall_repulsion_distance or scene.numerics.dx, dtype),
+        morris_beta_max=jnp.asarray(scene.morris_beta_max, dtype),
     )
 
 

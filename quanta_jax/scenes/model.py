@@ -196,6 +196,7 @@ class Scene:
     xsph_epsilon: float = 0.5  # eps, with the effect 'xsph'
     wall_repulsion: float = 0.0  # D [m^2/s^2], with the effect 'repulsive_walls'
     wall_repulsion_distance: Optional[float] = None  # r0 [m]; None: the spacing dx
+    morris_beta_max: float = 1.5  # no-slip extrapolation cap, with 'morris_walls'
     thickness: float = 1.0  # out-of-plane thickness of discs [m]
     local_damping: float = 0.0  # alpha, with the effect 'local_damping'
     viscous_damping: float = 0.0  # c [1/s], with the effect 'viscous_damping'

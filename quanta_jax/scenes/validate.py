@@ -91,6 +91,9 @@ def _validate_sph_options(scene: Scene, add) -> None:
         add("wall_repulsion", "effects lists 'repulsive_walls' but D = wall_repulsion is "
             f"{scene.wall_repulsion}: set it to about the largest squared speed [m^2/s^2] "
             "(Monaghan 1994 uses 5 g H).")
+    if not scene.morris_beta_max >= 1:
+        add("morris_beta_max", f"must be >= 1, got {scene.morris_beta_max}; Morris et al. "
+            "1997 use 1.5.")
     r0 = scene.wall_repulsion_distance
     if r0 is not None and not r0 > 0:
         add("wall_repulsion_distance", f"r0 must be > 0 m, got {r0}; omit it to use dx.")

@@ -11,22 +11,51 @@ import time
 import numpy as np
 
 from quanta_jax.core.state import Kind
+from quanta_jax.physics.sph.kernels import KERNELS, get_kernel
 from quanta_jax.scenes.cases import load_case
 from quanta_jax.validation.analytic import poiseuille_startup
+from quanta_jax.validation.figures import error_vs_time
 
 L = 1.0e-3
 NU = 1.0e-6
 STEADY_GOAL = 0.02  # relative L2 at the steady state (issue 2)
+BEST_WALL_GOAL = 0.01  # issue 3: best wall model, 20-40 across
 QUANTA_F = 0.0002 * 9.81
+U_MAX = 1.0e-4 * L**2 / (8 * NU)
+
+# wall model label -> (effect, scene changes)
+WALL_MODELS = {
+    "adami": ("adami_walls", {}),
+    "morris": ("morris_walls", {}),  # beta_max = 1.5 (Morris et al. 1997)
+    "morris_uncapped": ("morris_walls", {"morris_beta_max": 1.0e3}),
+    # D = (10 u_max)^2 (the squared sound speed scale of this Mach-0.01 flow is far too stiff)
+    "monaghan": ("repulsive_walls", {"wall_repulsion": (10 * U_MAX) ** 2}),
+}
+# density variants: label -> (effects removed, effects added)
+DENSITY_VARIANTS = {
+    "continuity": ((), ()),
+    "continuity + delta-SPH": ((), ("delta_sph",)),
+    "summation (Shepard)": (("continuity",), ("summation_density",)),
+}
 
 
-def poiseuille_scene(n_across: int = 40, precision: str = "float32", setup: str = "morris"):
+def poiseuille_scene(n_across: int = 40, precision: str = "float32", setup: str = "morris",
+                     walls: str = "adami", kernel: str = "cubic_spline",
+                     density: str = "continuity"):
     """The bundled case at ``n_across`` particles between the plates.
 
     setup 'morris': F = 1e-4 m/s^2, frames at the Morris 1997 times up to t = 1 s.
     setup 'quanta': QUANTA's F = 0.0002 g and periodic length 0.5 mm, run to t = 1.5 s.
+    ``walls`` is a key of WALL_MODELS, ``density`` of DENSITY_VARIANTS; the kernel brings
+    its own h / dx.
     """
-    sc = load_case("poiseuille").with_numerics(dx=L / n_across, precision=precision)
+    sc = load_case("poiseuille").with_numerics(dx=L / n_across, precision=precision,
+                                               kernel=kernel,
+                                               h_over_dx=get_kernel(kernel).h_over_dx)
+    wall_effect, changes = WALL_MODELS[walls]
+    drop, add = DENSITY_VARIANTS[density]
+    effects = [wall_effect if e == "adami_walls" else e for e in sc.effects if e not in drop]
+    sc = sc.replace(effects=tuple(effects) + add, **changes)
     if setup == "quanta":
         sc = sc.replace(name="poiseuille_quanta", body_force=(QUANTA_F, 0.0),
                         materials=(sc.materials[0].__class__(
@@ -51,11 +80,12 @@ def poiseuille_errors(result) -> list:
     return rows
 
 
-def run_poiseuille(n_across=40, precision="float32", setup="morris", log=None):
+def run_poiseuille(n_across=40, precision="float32", setup="morris", log=None, **variant):
+    """Run and score; ``variant``: walls, kernel, density (see :func:`poiseuille_scene`)."""
     from quanta_jax.driver.run import run
 
     t0 = time.perf_counter()
-    res = run(poiseuille_scene(n_across, precision, setup), progress=False, log=log)
+    res = run(poiseuille_scene(n_across, precision, setup, **variant), progress=False, log=log)
     wall = time.perf_counter() - t0
     return res, poiseuille_errors(res), wall
 
@@ -89,18 +119,40 @@ def validate_poiseuille_quanta(tier="full", precision="float32") -> bool:
     return _report(*run_poiseuille(n, precision, setup="quanta"))
 
 
-def poiseuille_study(resolutions=(20, 40, 80), precisions=("float32", "float64")) -> bool:
-    """Cost table: particles, steps, wall time and steady error per resolution/precision."""
-    print(f"{'across':>6} {'particles':>9} {'steps':>7} {'precision':>9} {'wall [s]':>9} "
-          f"{'steady rel L2':>13} {'max|err|/u_max':>14}")
-    rows = []
-    for prec in precisions:
-        for n in resolutions:
-            res, errs, wall = run_poiseuille(n, prec)
-            row = dict(across=n, particles=res.simulation.state.n,
-                       steps=res.simulation.n_steps, precision=prec, wall=wall,
-                       rel_L2=errs[-1]["rel_L2"], max_err=errs[-1]["max_err"])
-            rows.append(row)
-            print(f"{n:6d} {row['particles']:9d} {row['steps']:7d} {prec:>9} {wall:9.2f} "
-                  f"{row['rel_L2']:13.4%} {row['max_err']:14.4%}", flush=True)
-    return True
+def poiseuille_study(resolutions=(20, 40, 80), precisions=("float32", "float64"),
+                     variant_across=40, figure="docs/figures/poiseuille_study_float32.png"):
+    """Cost table: particles, steps, wall time and steady error per resolution/precision,
+    then at ``variant_across`` each wall model, kernel and density option (float32); a
+    log-log figure of error vs wall time.  True when the best wall model meets 1 %."""
+    print(f"{'case':>34} {'particles':>9} {'steps':>7} {'dt [s]':>9} {'precision':>9} "
+          f"{'wall [s]':>9} {'steady rel L2':>13} {'max|err|/u_max':>14}")
+    cases = [(f"{n} across", dict(n_across=n, precision=p)) for p in precisions
+             for n in resolutions]
+    for n in (20, variant_across):
+        cases += [(f"walls {w}, {n} across", dict(n_across=n, walls=w))
+                  for w in WALL_MODELS if w != "adami"]
+    cases += [(f"kernel {k}", dict(n_across=variant_across, kernel=k))
+              for k in KERNELS if k != "cubic_spline"]
+    cases += [(f"density {d}", dict(n_across=variant_across, density=d))
+              for d in DENSITY_VARIANTS if d != "continuity"]
+    points, best = [], {}
+    for label, kw in cases:
+        res, errs, wall = run_poiseuille(**kw)
+        sim = res.simulation
+        e = errs[-1]
+        print(f"{label:>34} {sim.state.n:9d} {sim.n_steps:7d} {sim.dt:9.3g} "
+              f"{sim.scene.numerics.precision:>9} {wall:9.2f} {e['rel_L2']:13.4%} "
+              f"{e['max_err']:14.4%}", flush=True)
+        if sim.scene.numerics.precision == "float32":
+            points.append((label, wall, 100 * e["rel_L2"]))
+        walls = kw.get("walls", "adami")
+        if 20 <= kw["n_across"] <= 40 and "kernel" not in kw and "density" not in kw:
+            best[walls] = min(best.get(walls, 1.0), e["rel_L2"])
+    if figure:
+        print("figure:", error_vs_time(points, figure, "Poiseuille steady error vs cost "
+                                       "(float32)", "steady rel. L2 [%]"))
+    model, err = min(best.items(), key=lambda kv: kv[1])
+    ok = err <= BEST_WALL_GOAL
+    print(f"best wall model at 20-40 across: {model} {err:.3%} (goal <= 1 %): "
+          f"{'PASS' if ok else 'FAIL'}")
+    return ok

@@ -6,9 +6,12 @@ Wall particles take part in every sum; their density evolves by continuity like 
 term only, a wall particle B seen from fluid particle A carries the velocity extrapolated
 across the wall surface, so that the relative velocity is
 
-    v_AB = beta (v_A - v_wall),   beta = min(beta_max, 1 + d_B / d_A),   beta_max = 1.5,
+    v_AB = beta (v_A - v_wall),   beta = min(beta_max, 1 + d_B / d_A),
 
-with d_A, d_B the normal distances of A and B from the wall surface.  Each wall particle
+with d_A, d_B the normal distances of A and B from the wall surface.  Morris et al. cap
+beta at beta_max = 1.5 to keep the viscous force finite as d_A -> 0; on a flat wall that cap
+also weakens the wall shear (measured, Poiseuille at 20 across: 5.6 % steady L2 error with
+1.5, 0.50 % without a cap), so beta_max is a scene parameter.  Each wall particle
 stores its inward unit normal n_B and depth d_B below the surface (set from the scene
 geometry), so d_A = n_B . (r_A - r_B) - d_B.
 """
@@ -19,10 +22,8 @@ import numpy as np
 
 from quanta_jax.core.neighbours import Pairs
 
-BETA_MAX = 1.5
 
-
-def morris_velocity_scale(pairs: Pairs, is_fluid, normal, depth):
+def morris_velocity_scale(pairs: Pairs, is_fluid, normal, depth, beta_max):
     """Per-pair factor beta on v_ij (1 for fluid-fluid and wall-wall pairs)."""
     fi, fj = is_fluid[pairs.i], is_fluid[pairs.j]
     # seen from the wall particle b of a fluid-wall pair, r_a - r_b = +dr if a = i else -dr
@@ -31,8 +32,8 @@ def morris_velocity_scale(pairs: Pairs, is_fluid, normal, depth):
     r_ab = jnp.where(a_is_i[:, None], pairs.dr, -pairs.dr)
     d_b = depth[b]
     d_a = (normal[b] * r_ab).sum(-1) - d_b
-    beta = jnp.where(d_a > 0, jnp.minimum(BETA_MAX, 1.0 + d_b / jnp.maximum(d_a, 1e-30)),
-                     BETA_MAX)
+    beta = jnp.where(d_a > 0, jnp.minimum(beta_max, 1.0 + d_b / jnp.maximum(d_a, 1e-30)),
+                     beta_max)
     return jnp.where(fi != fj, beta, 1.0)
 
 
