@@ -104,12 +104,29 @@ def both_fluid(ctx):
     return (ctx.is_fluid[ctx.pairs.i] & ctx.is_fluid[ctx.pairs.j]).astype(ctx.w.dtype)
 
 
+def _self_kernel(ctx):
+    """W(0, h_i) per particle."""
+    s = ctx.state
+    return ctx.kernel.w(jnp.zeros_like(s.rho), ctx.h if s.h is None else s.h)
+
+
 def _summation_density_fields(ctx):
     s = ctx.state
-    h_self = ctx.h if s.h is None else s.h
-    rho = summation_density.shepard_summation_density(
-        ctx.pairs, ctx.w, ctx.kernel.w(jnp.zeros_like(s.rho), h_self), s.rho, s.mass)
+    rho = summation_density.plain_summation_density(ctx.pairs, ctx.w, _self_kernel(ctx),
+                                                     s.mass)
     return {"rho": jnp.where(ctx.is_fluid, rho, s.rho)}
+
+
+def _normalised_summation_density_fields(ctx):
+    s = ctx.state
+    rho = summation_density.normalised_summation_density(ctx.pairs, ctx.w, _self_kernel(ctx),
+                                                         s.mass, s.rho)
+    return {"rho": jnp.where(ctx.is_fluid, rho, s.rho)}
+
+
+# effects that give the density (exactly one per scene)
+DENSITY_EFFECTS = ("continuity", "summation_density", "normalised_summation_density")
+SUMMATION_EFFECTS = DENSITY_EFFECTS[1:]
 
 
 def _density_diffusion_rate(ctx, v):
@@ -181,8 +198,11 @@ def _adami_fields(ctx):
 
 # Registry order is the order of the fields stage.
 EFFECTS: dict[str, Effect] = {e.name: e for e in (
-    Effect("summation_density", "summation density with Shepard normalisation "
-           "(Monaghan 1982; Randles & Libersky 1996)", fields=_summation_density_fields),
+    Effect("summation_density", "summation density (Monaghan 1992)",
+           fields=_summation_density_fields),
+    Effect("normalised_summation_density", "summation density normalised by the previous "
+           "step's Shepard sum (Liu & Liu 2003; QUANTA)",
+           fields=_normalised_summation_density_fields),
     Effect("continuity", "continuity density rate (Libersky & Petschek 1991)",
            density_rate=_continuity_density_rate),
     Effect("delta_sph", "density diffusion, delta in the parameters (Molteni & Colagrossi "

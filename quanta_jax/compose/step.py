@@ -11,7 +11,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from quanta_jax.compose.effects import EFFECTS, Context
+from quanta_jax.compose.effects import EFFECTS, SUMMATION_EFFECTS, Context
 from quanta_jax.compose.integrators import kick_drift_kick
 from quanta_jax.core.neighbours import NeighbourFns, PairTerms, pair_geometry, scatter_terms
 from quanta_jax.core.space import Domain
@@ -89,7 +89,7 @@ def build_rates(model: StepModel):
         drho = _sum_stage(ctx, names("density_rate"), lambda e: e.density_rate(ctx, v_ahead),
                           jnp.zeros_like(state.rho))
         out = {"dv": dv, "drho": drho if walls_evolve else drho * fluid}
-        if "summation_density" in model.effects:
+        if any(e in model.effects for e in SUMMATION_EFFECTS):
             out["rho"] = ctx.fields["rho"]
         if model.has("drift"):
             v_end = state.v + 0.5 * lookahead * dv

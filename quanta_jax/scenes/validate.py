@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from quanta_jax.compose.disc_effects import DISC_EFFECTS
-from quanta_jax.compose.effects import EFFECTS
+from quanta_jax.compose.effects import DENSITY_EFFECTS, EFFECTS
 from quanta_jax.core.precision import PRECISIONS
 from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE
 from quanta_jax.physics.sph.kernels import KERNELS
@@ -74,11 +74,12 @@ def _validate_run_control(num, add) -> None:
 def _validate_sph_options(scene: Scene, add) -> None:
     """Density, drift, smoothing-length and wall-model choices and their coefficients."""
     eff = scene.effects
-    if "summation_density" in eff and "continuity" in eff:
-        add("effects", "lists both 'summation_density' and 'continuity': choose one way to "
-            "get the density.")
-    if not any(e in eff for e in ("summation_density", "continuity")):
-        add("effects", "has no density equation: add 'continuity' (or 'summation_density').")
+    density = [e for e in eff if e in DENSITY_EFFECTS]
+    if len(density) > 1:
+        add("effects", f"lists {density}: choose one way to get the density.")
+    if not density:
+        add("effects", f"has no density equation: add one of {list(DENSITY_EFFECTS)} "
+            "('continuity' is usual).")
     if not 0 < scene.density_diffusion <= 1:
         add("density_diffusion", f"delta must lie in (0, 1], got {scene.density_diffusion}; "
             "0.1 is usual.")
