@@ -7,7 +7,11 @@ An effect contributes in up to three stages of one rate evaluation (one pair geo
 * ``acceleration``: an addition to dv/dt, as pair terms (:class:`PairTerms`) or a
   per-particle array;
 * ``density_rate``: pair terms of d rho/dt, evaluated with the velocity predicted half a
-  step ahead (see ``quanta_jax.compose.integrators``).
+  step ahead (see ``quanta_jax.compose.integrators``);
+* ``energy_rate``: pair terms (or an array) of de/dt, the specific internal energy of a gas,
+  with the same velocity as ``density_rate``.  This stage runs only in scenes that list
+  ``energy_equation``: each force's effect adds the heating by its own work there (pressure,
+  artificial and laminar viscosity), and nothing of it is traced elsewhere.
 
 Pair terms of all effects are added pair by pair and scattered once per stage.
 
@@ -22,8 +26,16 @@ from typing import Callable, Optional
 
 import jax.numpy as jnp
 
-from quanta_jax.physics.sph import artificial_viscosity, continuity, pressure, viscosity, walls
-from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE
+from quanta_jax.core.neighbours import scatter_terms
+from quanta_jax.physics.sph import (
+    artificial_viscosity,
+    continuity,
+    energy,
+    pressure,
+    viscosity,
+    walls,
+)
+from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE, GASES, ideal_gas_sound_speed
 
 
 @dataclasses.dataclass
@@ -49,6 +61,7 @@ class Effect:
     fields: Optional[Callable] = None
     acceleration: Optional[Callable] = None
     density_rate: Optional[Callable] = None
+    energy_rate: Optional[Callable] = None
     requires: tuple = ()
     wall_model: bool = False
 
@@ -62,16 +75,34 @@ def _per_material_eos(ctx: Context, x, direction: int):
     """Apply each material's own EOS (a static choice per material) to ``x``:
     direction 0 maps density to pressure, 1 pressure to density."""
     P, mat = ctx.params, ctx.state.material
-    args = (P.rest_density[mat], P.sound_speed[mat], P.tait_gamma[mat],
+
+    def apply(name):
+        if name in GASES:
+            return EQUATIONS_OF_STATE[name][direction](x, ctx.state.e, P.gas_gamma[mat])
+        return EQUATIONS_OF_STATE[name][direction](
+            x, P.rest_density[mat], P.sound_speed[mat], P.tait_gamma[mat],
             P.background_pressure[mat])
+
     names = sorted(set(ctx.eos))
     if len(names) == 1:
-        return EQUATIONS_OF_STATE[names[0]][direction](x, *args)
+        return apply(names[0])
     eos_id = jnp.array([names.index(e) for e in ctx.eos])[mat]
     out = jnp.zeros_like(x)
     for k, name in enumerate(names):
-        out = jnp.where(eos_id == k, EQUATIONS_OF_STATE[name][direction](x, *args), out)
+        out = jnp.where(eos_id == k, apply(name), out)
     return out
+
+
+def sound_speed(ctx: Context):
+    """Per-particle sound speed: the material's c0 for liquids, the local
+    sqrt(gamma p / rho) = sqrt(gamma (gamma - 1) e) for gases."""
+    c = material_values(ctx, ctx.params.sound_speed)
+    gas = [k for k, name in enumerate(ctx.eos) if name in GASES]
+    if not gas:
+        return c
+    mat = ctx.state.material
+    c_gas = ideal_gas_sound_speed(ctx.state.e, ctx.params.gas_gamma[mat])
+    return jnp.where(jnp.isin(mat, jnp.array(gas)), c_gas, c)
 
 
 def equation_of_state(ctx: Context, rho):
@@ -97,6 +128,23 @@ def _continuity_density_rate(ctx, v):
     return continuity.continuity_density_rate(ctx.pairs, ctx.dw, v, ctx.state.mass)
 
 
+def _volume_continuity_density_rate(ctx, v):
+    return continuity.volume_continuity_density_rate(ctx.pairs, ctx.dw, v, ctx.state.mass,
+                                                     ctx.fields["rho"])
+
+
+def _multiphase_pressure_acceleration(ctx):
+    f = ctx.fields
+    return pressure.multiphase_pressure_acceleration(ctx.pairs, ctx.dw, f["p"], f["rho"],
+                                                     ctx.state.mass)
+
+
+def _multiphase_pressure_work_rate(ctx, v):
+    f = ctx.fields
+    return energy.multiphase_pressure_work_rate(ctx.pairs, ctx.dw, v, f["p"], f["rho"],
+                                                ctx.state.mass)
+
+
 def _viscous_acceleration(ctx):
     f, s = ctx.fields, ctx.state
     nu = material_values(ctx, ctx.params.kinematic_viscosity)
@@ -106,9 +154,39 @@ def _viscous_acceleration(ctx):
 
 def _artificial_viscous_acceleration(ctx):
     f, s, P = ctx.fields, ctx.state, ctx.params
-    c = material_values(ctx, P.sound_speed)
     return artificial_viscosity.artificial_viscous_acceleration(
-        ctx.pairs, ctx.dw, ctx.h, s.v, f["rho"], s.mass, c, P.av_alpha, P.av_beta)
+        ctx.pairs, ctx.dw, ctx.h, s.v, f["rho"], s.mass, sound_speed(ctx), P.av_alpha,
+        P.av_beta)
+
+
+def _pressure_work_rate(ctx, v):
+    f = ctx.fields
+    return energy.pressure_work_rate(ctx.pairs, ctx.dw, v, f["p"], f["rho"], ctx.state.mass)
+
+
+def _artificial_viscous_heating(ctx, v):
+    f, P = ctx.fields, ctx.params
+    pi = artificial_viscosity.artificial_viscous_pressure(
+        ctx.pairs, ctx.h, v, f["rho"], sound_speed(ctx), P.av_alpha, P.av_beta)
+    return energy.artificial_viscous_heating(ctx.pairs, ctx.dw, v, pi, ctx.state.mass)
+
+
+def _laminar_viscous_heating(ctx, v):
+    nu = material_values(ctx, ctx.params.kinematic_viscosity)
+    return energy.laminar_viscous_heating(ctx.pairs, ctx.dw, ctx.h, v, ctx.fields["rho"],
+                                          ctx.state.mass, nu)
+
+
+def _artificial_heat(rate):
+    def energy_rate(ctx, v):
+        f, s, P = ctx.fields, ctx.state, ctx.params
+        div_v = -scatter_terms(ctx.pairs, continuity.continuity_density_rate(
+            ctx.pairs, ctx.dw, v, s.mass)) / f["rho"]
+        q = energy.artificial_heat_coefficient(ctx.h, sound_speed(ctx), div_v,
+                                               P.heat_g1, P.heat_g2)
+        return rate(ctx.pairs, ctx.dw, ctx.h, s.e, f["rho"], s.mass, q)
+
+    return energy_rate
 
 
 def _body_force_acceleration(ctx):
@@ -131,12 +209,30 @@ def _adami_fields(ctx):
 EFFECTS: dict[str, Effect] = {e.name: e for e in (
     Effect("continuity", "continuity density rate (Libersky & Petschek 1991)",
            density_rate=_continuity_density_rate),
+    Effect("multiphase_continuity", "continuity density rate in the multiphase (volume) form "
+           "(Colagrossi & Landrini 2003)", density_rate=_volume_continuity_density_rate),
     Effect("pressure", "equation of state and symmetric pressure gradient (Monaghan 1992)",
-           fields=_pressure_fields, acceleration=_pressure_acceleration),
+           fields=_pressure_fields, acceleration=_pressure_acceleration,
+           energy_rate=_pressure_work_rate),
+    Effect("multiphase_pressure", "equation of state and the multiphase pressure gradient "
+           "(p_i + p_j) / (rho_i rho_j) (Colagrossi & Landrini 2003)",
+           fields=_pressure_fields, acceleration=_multiphase_pressure_acceleration,
+           energy_rate=_multiphase_pressure_work_rate),
     Effect("viscosity", "laminar viscosity (Morris, Fox & Zhu 1997)",
-           acceleration=_viscous_acceleration),
+           acceleration=_viscous_acceleration, energy_rate=_laminar_viscous_heating),
     Effect("artificial_viscosity", "artificial viscosity, alpha/beta in the parameters "
-           "(Monaghan & Gingold 1983)", acceleration=_artificial_viscous_acceleration),
+           "(Monaghan & Gingold 1983)", acceleration=_artificial_viscous_acceleration,
+           energy_rate=_artificial_viscous_heating),
+    Effect("energy_equation", "specific internal energy of gases: work of the pressure and "
+           "viscous forces (Monaghan 1992; QUANTA eq. 3)"),
+    Effect("artificial_heat_monaghan1992", "artificial heat, Brookshaw/Monaghan conduction "
+           "form, g1/g2 in the parameters (Monaghan 1992)",
+           energy_rate=_artificial_heat(energy.artificial_heat_rate_monaghan),
+           requires=("energy_equation",)),
+    Effect("artificial_heat_fulk1994", "artificial heat, Fulk's form, g1/g2 in the "
+           "parameters (Fulk 1994)",
+           energy_rate=_artificial_heat(energy.artificial_heat_rate_fulk),
+           requires=("energy_equation",)),
     Effect("body_force", "uniform body acceleration, optionally ramped (gravity, driving force)",
            acceleration=_body_force_acceleration),
     Effect("adami_walls", "generalized wall: extrapolated pressure, no-slip velocity "

@@ -11,7 +11,9 @@ cf. Adami, Hu & Adams 2013, J. Comput. Phys. 241:292, eq. 13-15):
     v^{n+1}   = v^{n+1/2} + dt/2 a^{n+1}
     D^{n+1}   = D(r^{n+1}, v^{n+1} + dt/2 a^{n+1})
 
-so the density moves with the time-centred velocity, and a and D share one pair geometry
+so the density moves with the time-centred velocity (and so does the specific internal
+energy e of a gas, e^{n+1} = e^n + dt E^n, when the state carries it and the scene has an
+energy equation), and a and D share one pair geometry
 (one neighbour pass per step).  Using the previous step's velocity in D instead lags the
 acoustic feedback and makes a resting tank blow up (measured: hydrostatic tank, t ~ 0.8).
 Walls are fixed in space; their velocity is a boundary value (e.g. a sliding lid).
@@ -26,13 +28,14 @@ from quanta_jax.core.state import Kind
 def kick_drift_kick(rates_fn, domain, neighbour_update, dt: float):
     """Returns ``init(state, nbrs, params)`` and ``step(state, nbrs, params)``.
 
-    ``rates_fn(state, nbrs, params, lookahead) -> (dv, drho)``.
+    ``rates_fn(state, nbrs, params, lookahead) -> (dv, drho, de)``, ``de`` None without an
+    energy equation (then ``e``, if the state has it, stays constant).
     """
 
     def init(state, nbrs, params):
         dtc = jnp.asarray(dt, state.r.dtype)
-        dv, drho = rates_fn(state, nbrs, params, 0.5 * dtc)
-        return state.replace(dv=dv, drho=drho)
+        dv, drho, de = rates_fn(state, nbrs, params, 0.5 * dtc)
+        return state.replace(dv=dv, drho=drho, de=de)
 
     def step(state, nbrs, params):
         dtc = jnp.asarray(dt, state.r.dtype)
@@ -45,8 +48,10 @@ def kick_drift_kick(rates_fn, domain, neighbour_update, dt: float):
         # time from the step count: accumulating t += dt drifts in float32
         state = state.replace(r=r, v=v_half, rho=state.rho + dtc * state.drho,
                               t=step_no.astype(dtc.dtype) * dtc, step=step_no)
+        if state.de is not None:
+            state = state.replace(e=state.e + dtc * state.de)
         # v_half + dt a^{n+1} = v^{n+1} + dt/2 a^{n+1}
-        dv, drho = rates_fn(state, nbrs, params, dtc)
-        return state.replace(v=v_half + 0.5 * dtc * dv, dv=dv, drho=drho), nbrs
+        dv, drho, de = rates_fn(state, nbrs, params, dtc)
+        return state.replace(v=v_half + 0.5 * dtc * dv, dv=dv, drho=drho, de=de), nbrs
 
     return init, step

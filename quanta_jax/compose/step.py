@@ -60,11 +60,13 @@ def evaluate_fields(model: StepModel, state, nbrs, params) -> Context:
 
 
 def build_rates(model: StepModel):
-    """``rates(state, nbrs, params, lookahead) -> (dv, drho)`` of exactly ``model.effects``.
+    """``rates(state, nbrs, params, lookahead) -> (dv, drho, de)`` of exactly
+    ``model.effects``.
 
-    Accelerations use the state as given; density rates use the velocity predicted
-    ``lookahead`` seconds ahead with the new acceleration (v + lookahead * dv), so that the
-    density is advanced with a time-centred velocity (see the integrator).
+    Accelerations use the state as given; density (and energy) rates use the velocity
+    predicted ``lookahead`` seconds ahead with the new acceleration (v + lookahead * dv), so
+    that density and energy are advanced with a time-centred velocity (see the integrator).
+    ``de`` is None unless the scene lists ``energy_equation``.
     """
 
     def rates(state, nbrs, params, lookahead):
@@ -77,7 +79,12 @@ def build_rates(model: StepModel):
         v_ahead = state.v + lookahead * dv
         drho = _sum_stage(ctx, [e.name for e in model.chosen if e.density_rate is not None],
                           lambda e: e.density_rate(ctx, v_ahead), jnp.zeros_like(state.rho))
-        return dv, drho * fluid
+        de = None
+        if "energy_equation" in model.effects:
+            de = _sum_stage(ctx, [e.name for e in model.chosen if e.energy_rate is not None],
+                            lambda e: e.energy_rate(ctx, v_ahead), jnp.zeros_like(state.rho))
+            de = de * fluid
+        return dv, drho * fluid, de
 
     return rates
 

@@ -23,6 +23,9 @@ class Params:
     body_force: (2,) acceleration g [m/s^2]
     body_force_ramp: () time over which g is ramped smoothly from 0 [s] (0 = no ramp)
     av_alpha, av_beta: () artificial viscosity coefficients (Monaghan & Gingold 1983)
+    gas_gamma: (M,) ratio of specific heats of ideal-gas materials (1.4 for air)
+    heat_g1, heat_g2: () artificial heat coefficients (Monaghan 1992; Fulk 1994; see
+        ``physics.sph.energy``)
     """
 
     rest_density: jnp.ndarray
@@ -34,6 +37,9 @@ class Params:
     body_force_ramp: jnp.ndarray
     av_alpha: jnp.ndarray
     av_beta: jnp.ndarray
+    gas_gamma: jnp.ndarray
+    heat_g1: jnp.ndarray
+    heat_g2: jnp.ndarray
 
 
 @pytree_dataclass

@@ -7,6 +7,7 @@ for its first half kick (one pair pass per step).
 from __future__ import annotations
 
 import enum
+from typing import Optional
 
 import jax.numpy as jnp
 
@@ -27,7 +28,9 @@ class ParticleState:
     Shapes: N particles, 2D.  ``r`` positions [m], ``v`` velocities [m/s], ``rho`` density
     [kg/m^3], ``mass`` [kg per metre of depth], ``kind`` (see :class:`Kind`), ``material``
     index into the per-material parameter arrays, ``dv``/``drho`` the last evaluated rates,
-    ``t`` time [s], ``step`` step counter.
+    ``t`` time [s], ``step`` step counter.  Gas scenes only: ``e`` specific internal energy
+    [J/kg] (every particle; used by the ideal-gas EOS) and ``de`` its rate (with the energy
+    equation); both None otherwise, so liquid scenes carry nothing.
     """
 
     r: jnp.ndarray
@@ -40,6 +43,8 @@ class ParticleState:
     drho: jnp.ndarray
     t: jnp.ndarray
     step: jnp.ndarray
+    e: Optional[jnp.ndarray] = None
+    de: Optional[jnp.ndarray] = None
 
     @property
     def n(self) -> int:

@@ -18,12 +18,31 @@ class InstabilityError(RuntimeError):
         self.particles = list(particles)
 
 
-def fluid_health(state, rest_density, domain):
-    """Per-particle badness: non-finite values, density variation, escape from the domain."""
+GAS_COURANT_LIMIT = 1.0  # dt (c + |v|) / h of a gas particle above which a run is stopped
+
+
+def fluid_health(state, rest_density, domain, gas=None):
+    """Per-particle badness: non-finite values, density variation, escape from the domain.
+
+    ``gas``: None, or ``(is_gas, gas_gamma, dt / h)`` (per-material arrays and a number) in
+    scenes with an ideal gas.  Gas particles are not held to a rest density (a gas
+    compresses by design); instead they count as failed ('non-finite or unphysical') when
+    e <= 0 or their local Courant number dt (c + |v|) / h exceeds ``GAS_COURANT_LIMIT``
+    (dt is fixed from the initial sound speed; a shock may heat the gas beyond it).
+    """
     fluid = state.kind == Kind.FLUID
     finite = (jnp.all(jnp.isfinite(state.r), -1) & jnp.all(jnp.isfinite(state.v), -1)
               & jnp.isfinite(state.rho))
-    variation = jnp.where(fluid, jnp.abs(state.rho / rest_density[state.material] - 1.0), 0.0)
+    liquid = fluid
+    if gas is not None:
+        is_gas, gamma, dt_over_h = gas
+        on_gas = is_gas[state.material]
+        c = jnp.sqrt(gamma[state.material] * (gamma[state.material] - 1.0)
+                     * jnp.clip(state.e, 0.0, None))
+        courant = dt_over_h * (c + jnp.sqrt(jnp.sum(state.v**2, -1)))
+        finite = finite & ~(on_gas & ~((state.e > 0) & (courant <= GAS_COURANT_LIMIT)))
+        liquid = fluid & ~on_gas
+    variation = jnp.where(liquid, jnp.abs(state.rho / rest_density[state.material] - 1.0), 0.0)
     escaped = domain.outside(state.r) & fluid
     return finite, variation, escaped
 
@@ -65,7 +84,9 @@ def _describe(sim, prev, state, finite, variation, escaped, bad):
     worst = np.argsort(-score)[: min(5, int(bad.sum()))]
     what = []
     if (~finite).any():
-        what.append(f"{int((~finite).sum())} particles with NaN/Inf")
+        what.append(f"{int((~finite).sum())} particles with NaN/Inf" + (
+            f" or (gas) e <= 0 or a local Courant number above {GAS_COURANT_LIMIT}"
+            if prev.e is not None else ""))
     if escaped.any():
         what.append(f"{int(escaped.sum())} particles left the domain")
     r = np.asarray(prev.r)

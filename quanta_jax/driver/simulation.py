@@ -15,6 +15,7 @@ from quanta_jax.core.precision import real_dtype
 from quanta_jax.core.space import Domain
 from quanta_jax.core.state import Kind, ParticleState
 from quanta_jax.driver.guards import fluid_health
+from quanta_jax.physics.sph.eos import GASES, ideal_gas_internal_energy
 from quanta_jax.physics.sph.kernels import get_kernel
 from quanta_jax.scenes.derived import (
     cutoff,
@@ -69,7 +70,7 @@ def scene_params(scene: Scene, dtype) -> Params:
     arr = lambda xs: jnp.asarray(np.array(xs, dtype=np.float64), dtype)  # noqa: E731
     return Params(
         rest_density=arr([x.density for x in m]),
-        sound_speed=arr([x.sound_speed for x in m]),
+        sound_speed=arr([0.0 if x.eos in GASES else x.sound_speed for x in m]),
         kinematic_viscosity=arr([x.viscosity for x in m]),
         tait_gamma=arr([x.tait_gamma for x in m]),
         background_pressure=arr([x.background_pressure for x in m]),
@@ -77,12 +78,22 @@ def scene_params(scene: Scene, dtype) -> Params:
         body_force_ramp=jnp.asarray(scene.body_force_ramp, dtype),
         av_alpha=jnp.asarray(scene.artificial_viscosity[0], dtype),
         av_beta=jnp.asarray(scene.artificial_viscosity[1], dtype),
+        gas_gamma=arr([x.gas_gamma for x in m]),
+        heat_g1=jnp.asarray(scene.artificial_heat[0], dtype),
+        heat_g2=jnp.asarray(scene.artificial_heat[1], dtype),
     )
 
 
+def has_gas(scene: Scene) -> bool:
+    return any(m.eos in GASES for m in scene.materials)
+
+
 def initial_state(scene: Scene, dtype) -> ParticleState:
-    """Particles of every group, in group order."""
-    r, v, kind, mat, rho = [], [], [], [], []
+    """Particles of every group, in group order.  In a scene with a gas every particle
+    carries a specific internal energy e (gas groups: pressure / ((gamma - 1) density);
+    liquid particles: 0, unused); its rate ``de`` is set by the step's ``init`` when the scene
+    has the energy equation."""
+    r, v, kind, mat, rho, e = [], [], [], [], [], []
     for g in scene.groups:
         pts = group_positions(scene, g)
         n = len(pts)
@@ -91,7 +102,10 @@ def initial_state(scene: Scene, dtype) -> ParticleState:
         v.append(np.tile(np.array(g.velocity, dtype=np.float64), (n, 1)))
         kind.append(np.full(n, int(_KINDS[g.kind]), np.int32))
         mat.append(np.full(n, m, np.int32))
-        rho.append(np.full(n, scene.materials[m].density))
+        mt = scene.materials[m]
+        rho.append(np.full(n, mt.density))
+        e.append(np.full(n, ideal_gas_internal_energy(g.pressure, mt.density, mt.gas_gamma)
+                         if mt.eos in GASES else 0.0))
     rho = np.concatenate(rho)
     n = len(rho)
     state = ParticleState(
@@ -100,6 +114,8 @@ def initial_state(scene: Scene, dtype) -> ParticleState:
         kind=jnp.asarray(np.concatenate(kind)), material=jnp.asarray(np.concatenate(mat)),
         dv=jnp.zeros((n, 2), dtype), drho=jnp.zeros(n, dtype),
         t=jnp.asarray(0.0, dtype), step=jnp.asarray(0, jnp.int32))
+    if has_gas(scene):
+        state = state.replace(e=jnp.asarray(np.concatenate(e), dtype))
     return state
 
 
@@ -162,11 +178,17 @@ def prepare(scene: Scene) -> Simulation:
     rest = params.rest_density
 
     def frame_fields(s, n, prm):
-        return {"r": s.r, "v": s.v, "rho": s.rho, "p": pressure_field(model, s, n, prm)}
+        out = {"r": s.r, "v": s.v, "rho": s.rho, "p": pressure_field(model, s, n, prm)}
+        return out | ({"e": s.e} if s.e is not None else {})
+
+    gas = None
+    if has_gas(scene):
+        gas = (jnp.asarray([m.eos in GASES for m in scene.materials]), params.gas_gamma,
+               dt / h)
 
     return Simulation(scene=scene, model=model, state=state, params=params, nbrs=nbrs,
                       init=init, step=step, dt=dt, chunk_steps=chunk, n_chunks=n_chunks,
                       frame_chunks=frames, limits=limits, family="fluid",
                       frame_fields=frame_fields,
-                      health=lambda s: fluid_health(s, rest, domain),
+                      health=lambda s: fluid_health(s, rest, domain, gas),
                       max_variation=num.max_density_variation)

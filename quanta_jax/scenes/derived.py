@@ -6,6 +6,7 @@ import math
 import numpy as np
 
 from quanta_jax.compose.timestep import time_step_limits
+from quanta_jax.physics.sph.eos import GASES
 from quanta_jax.physics.sph.kernels import KERNELS
 from quanta_jax.scenes.geometry import lattice_box, wall_frame
 from quanta_jax.scenes.model import Group, Scene
@@ -33,12 +34,29 @@ def group_positions(scene: Scene, group: Group) -> np.ndarray:
     return wall_frame(lo, hi, dx, layers, group.frame)
 
 
+def initial_sound_speeds(scene: Scene) -> list:
+    """Sound speed of each group at t = 0: c0 of a liquid, sqrt(gamma p / rho) of a gas."""
+    out = []
+    for g in scene.groups:
+        m = scene.materials[scene.material_index(g.material)]
+        if m.eos in GASES:
+            out.append(math.sqrt(m.gas_gamma * g.pressure / m.density))
+        else:
+            out.append(m.sound_speed)
+    return out
+
+
 def scene_time_step_limits(scene: Scene) -> dict:
+    """Stable-step limits from the scene's initial state.  For a gas the sound speed changes
+    as the flow evolves (a shock heats it): dt stays fixed at the value from the initial
+    c_max, and the run's health check stops a gas run whose local Courant number
+    dt (c_i + |v_i|) / h exceeds ``driver.guards.GAS_COURANT_LIMIT``; a scene that expects
+    hotter gas lowers numerics.cfl accordingly."""
     mats = scene.materials
     speeds = [math.hypot(*g.velocity) for g in scene.groups]
     return time_step_limits(
         h=smoothing_length(scene),
-        sound_speed=max(m.sound_speed for m in mats),
+        sound_speed=max(initial_sound_speeds(scene)),
         max_speed=max(speeds, default=0.0),
         nu=max(m.viscosity for m in mats),
         g=math.hypot(*scene.body_force),

@@ -30,15 +30,24 @@ class SceneDomain:
 
 @dataclasses.dataclass(frozen=True)
 class Material:
-    """A fluid.  ``viscosity`` is kinematic (nu, m^2/s); ``eos`` is 'tait' or 'linear'."""
+    """A fluid.  ``viscosity`` is kinematic (nu, m^2/s); ``eos`` is 'tait', 'linear' or
+    'ideal_gas'.
+
+    Liquids ('tait', 'linear'): ``density`` is the rest density rho0 and ``sound_speed`` the
+    artificial sound speed c0 (required).  Gases ('ideal_gas', p = (gamma - 1) rho e):
+    ``density`` is the initial density of the material's particles, ``gas_gamma`` the ratio
+    of specific heats, and ``sound_speed`` is left out (it is local, sqrt(gamma p / rho));
+    each gas group gives its initial ``pressure``.
+    """
 
     name: str
     density: float
-    sound_speed: float
+    sound_speed: Optional[float] = None
     viscosity: float = 0.0
     eos: str = "tait"
     tait_gamma: float = 7.0
     background_pressure: float = 0.0
+    gas_gamma: float = 1.4
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,6 +58,9 @@ class Group:
     'left', 'right') the group is instead ``layers`` rows of wall particles around ``box``
     on those sides (``layers`` defaults to enough rows to fill one kernel support).
     ``velocity`` is the initial velocity (fluid) or prescribed velocity (wall).
+    ``pressure`` [Pa]: initial pressure of a group of an ideal-gas material (required there,
+    not allowed for liquids); the specific internal energy starts at
+    e = pressure / ((gas_gamma - 1) density).
     """
 
     name: str
@@ -58,6 +70,7 @@ class Group:
     velocity: tuple = (0.0, 0.0)
     frame: Optional[tuple] = None
     layers: Optional[int] = None
+    pressure: Optional[float] = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -192,6 +205,7 @@ class Scene:
     body_force: tuple = (0.0, 0.0)
     body_force_ramp: float = 0.0
     artificial_viscosity: tuple = (0.0, 0.0)  # (alpha, beta), with the effect of that name
+    artificial_heat: tuple = (0.0, 0.0)  # (g1, g2), with an artificial_heat_* effect
     thickness: float = 1.0  # out-of-plane thickness of discs [m]
     local_damping: float = 0.0  # alpha, with the effect 'local_damping'
     viscous_damping: float = 0.0  # c [1/s], with the effect 'viscous_damping'

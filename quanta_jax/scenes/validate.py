@@ -9,7 +9,7 @@ import numpy as np
 from quanta_jax.compose.disc_effects import DISC_EFFECTS
 from quanta_jax.compose.effects import EFFECTS
 from quanta_jax.core.precision import PRECISIONS
-from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE
+from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE, GASES
 from quanta_jax.physics.sph.kernels import KERNELS
 from quanta_jax.scenes.derived import (
     cutoff,
@@ -114,7 +114,15 @@ def _validate_fluid(scene: Scene, add, P) -> None:
         f = f"materials[{i}] ({m.name})"
         if not m.density > 0:
             add(f"{f}.density", f"rest density must be > 0 kg/m^3, got {m.density}.")
-        if not m.sound_speed > 0:
+        if m.eos in GASES:
+            if m.sound_speed is not None:
+                add(f"{f}.sound_speed", f"a gas ({m.eos!r}) has a local sound speed "
+                    "sqrt(gamma p / rho): drop sound_speed, set gas_gamma and the groups' "
+                    "pressure.")
+            if not m.gas_gamma > 1:
+                add(f"{f}.gas_gamma", f"ratio of specific heats must be > 1, got "
+                    f"{m.gas_gamma} (1.4 for air, 5/3 for a monatomic gas).")
+        elif not (isinstance(m.sound_speed, (int, float)) and m.sound_speed > 0):
             add(f"{f}.sound_speed", f"must be > 0 m/s, got {m.sound_speed}; WCSPH uses about "
                 "10x the largest flow speed.")
         if m.viscosity < 0:
@@ -154,6 +162,26 @@ def _validate_fluid(scene: Scene, add, P) -> None:
     elif "artificial_viscosity" in scene.effects and av[0] == 0 and av[1] == 0:
         add("artificial_viscosity", "effects lists 'artificial_viscosity' but alpha = beta = 0:"
             " set artificial_viscosity = [alpha, beta] (e.g. [0.02, 0]) or drop the effect.")
+    gases = [m.name for m in scene.materials if m.eos in GASES]
+    if "energy_equation" in scene.effects and not gases:
+        add("effects", "lists 'energy_equation' but no material has eos = 'ideal_gas': the "
+            "energy equation is for gases; drop it or make a material a gas.")
+    for group in (("continuity", "multiphase_continuity"), ("pressure", "multiphase_pressure")):
+        if all(e in scene.effects for e in group):
+            add("effects", f"lists both {group[0]!r} and {group[1]!r}: choose one form.")
+    if "energy_equation" in scene.effects and not any(
+            e in scene.effects for e in ("pressure", "multiphase_pressure")):
+        add("effects", "'energy_equation' needs a pressure force: add 'pressure' or "
+            "'multiphase_pressure'.")
+    heat = [e for e in scene.effects if e.startswith("artificial_heat")]
+    if len(heat) > 1:
+        add("effects", f"lists {heat}: choose one artificial heat form.")
+    g12 = scene.artificial_heat
+    if not (_is_pair(g12) and min(g12) >= 0):
+        add("artificial_heat", f"must be [g1, g2] >= 0, got {g12!r}.")
+    elif heat and g12[0] == 0 and g12[1] == 0:
+        add("artificial_heat", f"effects lists {heat[0]!r} but g1 = g2 = 0: set "
+            "artificial_heat = [g1, g2] (e.g. [0.1, 1.0]) or drop the effect.")
     if scene.body_force_ramp < 0:
         add("body_force_ramp", f"must be >= 0 s, got {scene.body_force_ramp}.")
     if "viscosity" in scene.effects and scene.materials and all(
@@ -189,6 +217,14 @@ def _validate_fluid(scene: Scene, add, P) -> None:
                 f"{_did_you_mean(g.material, names)} Materials: {', '.join(names)}.")
         if not _is_pair(g.velocity):
             add(f"{f}.velocity", f"must be [vx, vy] in m/s, got {g.velocity!r}.")
+        if g.material in gases:
+            if not (isinstance(g.pressure, (int, float)) and g.pressure > 0):
+                add(f"{f}.pressure", f"a group of the gas {g.material!r} needs its initial "
+                    f"pressure > 0 Pa, got {g.pressure!r}.")
+        elif g.pressure is not None:
+            add(f"{f}.pressure", f"an initial pressure is only for groups of an ideal gas; "
+                f"{g.material!r} is a liquid (its pressure follows from its density): drop "
+                "it.")
         if not _is_box(g.box):
             add(f"{f}.box", f"must be [[x0, y0], [x1, y1]] in metres, got {g.box!r}.")
             continue

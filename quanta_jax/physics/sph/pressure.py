@@ -14,3 +14,16 @@ def pressure_acceleration(pairs: Pairs, dw, p, rho, mass):
     coef = (pr[pairs.i] + pr[pairs.j]) * dw / pairs.dist  # times dr gives the kernel gradient
     f = coef[:, None] * pairs.dr
     return PairTerms(-mass[pairs.j][:, None] * f, mass[pairs.i][:, None] * f)
+
+
+def multiphase_pressure_acceleration(pairs: Pairs, dw, p, rho, mass):
+    """Multiphase form (Colagrossi & Landrini 2003, J. Comput. Phys. 191:448, eq. 2.6):
+
+        dv_i/dt = - sum_j m_j (p_i + p_j) / (rho_i rho_j) grad_i W_ij
+
+    = -(1 / rho_i) sum_j V_j (p_i + p_j) grad_i W_ij, V_j = m_j / rho_j: no spurious force
+    at a contact between particles of different mass (constant p, jumping rho), where the
+    p / rho^2 form above pushes the light side.  Momentum-conserving pair by pair."""
+    coef = (p[pairs.i] + p[pairs.j]) / (rho[pairs.i] * rho[pairs.j]) * dw / pairs.dist
+    f = coef[:, None] * pairs.dr
+    return PairTerms(-mass[pairs.j][:, None] * f, mass[pairs.i][:, None] * f)
