@@ -40,3 +40,22 @@ def test_pruned_program_is_smaller(tank_scene):
     lean = tank_scene.replace(effects=("continuity", "pressure", "adami_walls"),
                               body_force=(0.0, 0.0))
     assert n_eqns(lean) < n_eqns(tank_scene)
+
+
+def test_energy_equation_traced_only_in_gas_scenes(tank_scene):
+    """A liquid scene with artificial viscosity carries no internal energy and traces no
+    energy stage (its heating terms run under the 'energy_equation' scope); the Sod gas
+    scene traces it, with the chosen artificial heat form only."""
+    from quanta_jax.validation.sod import sod_scene
+
+    liquid = prepare(tank_scene.replace(
+        effects=tank_scene.effects + ("artificial_viscosity",), artificial_viscosity=(0.1, 0.0)))
+    assert liquid.state.e is None and liquid.state.de is None
+    scopes = traced_scopes(liquid)
+    assert "artificial_viscosity" in scopes
+    assert not {"energy_equation", "artificial_heat_monaghan1992",
+                "artificial_heat_fulk1994"} & scopes
+
+    gas = traced_scopes(prepare(sod_scene(0.02)))
+    assert {"energy_equation", "artificial_heat_monaghan1992", "multiphase_pressure"} <= gas
+    assert "artificial_heat_fulk1994" not in gas

@@ -1,5 +1,6 @@
 """Bad input: every invalid scene is refused before compute with an error naming the field."""
 import dataclasses
+from pathlib import Path
 
 import pytest
 
@@ -55,6 +56,34 @@ CASES = {
                                                         "adami_walls")), "effects[3]",
                                   "needs 'pressure'"),
 }
+
+SOD = Scene.load(Path(__file__).parents[1] / "quanta_jax/scenes/cases/sod_shock_tube.toml")
+GAS_CASES = {
+    "gas with a sound speed": (_mat(SOD, sound_speed=1.0), "sound_speed", "drop sound_speed"),
+    "gas gamma <= 1": (_mat(SOD, gas_gamma=1.0), "gas_gamma", "> 1"),
+    "gas group without pressure": (_group(SOD, 0, pressure=None), "groups[0] (left).pressure",
+                                   "initial pressure > 0"),
+    "liquid group with pressure": (_group(BASE, 0, pressure=1e5), "groups[0] (water).pressure",
+                                   "only for groups of an ideal gas"),
+    "energy equation without gas": (BASE.replace(effects=BASE.effects + ("energy_equation",)),
+                                    "effects", "for gases"),
+    "energy equation without pressure force": (SOD.replace(effects=(
+        "multiphase_continuity", "energy_equation")), "effects", "needs a pressure force"),
+    "artificial heat without energy equation": (SOD.replace(effects=(
+        "multiphase_continuity", "multiphase_pressure", "artificial_heat_fulk1994")),
+        "effects[2]", "needs 'energy_equation'"),
+    "artificial heat coefficients zero": (SOD.replace(artificial_heat=(0.0, 0.0)),
+                                          "artificial_heat", "g1 = g2 = 0"),
+    "two artificial heat forms": (SOD.replace(effects=SOD.effects + (
+        "artificial_heat_fulk1994",)), "effects", "one artificial heat form"),
+    "two pressure forms": (SOD.replace(effects=SOD.effects + ("pressure",)), "effects",
+                           "choose one form"),
+}
+CASES.update(GAS_CASES)
+
+
+def test_sod_case_is_valid():
+    validate(SOD)
 
 
 @pytest.mark.parametrize("name", list(CASES))

@@ -81,8 +81,9 @@ def build_rates(model: StepModel):
                           lambda e: e.density_rate(ctx, v_ahead), jnp.zeros_like(state.rho))
         de = None
         if "energy_equation" in model.effects:
-            de = _sum_stage(ctx, [e.name for e in model.chosen if e.energy_rate is not None],
-                            lambda e: e.energy_rate(ctx, v_ahead), jnp.zeros_like(state.rho))
+            with jax.named_scope("energy_equation"):
+                de = _sum_stage(ctx, [e.name for e in model.chosen if e.energy_rate is not None],
+                                lambda e: e.energy_rate(ctx, v_ahead), jnp.zeros_like(state.rho))
             de = de * fluid
         return dv, drho * fluid, de
 
