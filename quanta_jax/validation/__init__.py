@@ -11,11 +11,13 @@ from quanta_jax.validation.hydrostatic import validate_hydrostatic
 from quanta_jax.validation.impact import validate_impact
 from quanta_jax.validation.lac_du_bonnet import validate_lac_du_bonnet
 from quanta_jax.validation.poiseuille import validate_poiseuille, validate_poiseuille_quanta
+from quanta_jax.validation.sod import validate_sod
 
 VALIDATIONS = {
     "poiseuille": validate_poiseuille,
     "poiseuille_quanta": validate_poiseuille_quanta,
     "hydrostatic": validate_hydrostatic,
+    "sod": validate_sod,
     "cantilever": validate_cantilever,
     "impact": validate_impact,
     "energy": validate_energy,
