@@ -15,7 +15,8 @@ so the density moves with the time-centred velocity, and a and D share one pair 
 (one neighbour pass per step).  Optional parts, present only when the scene's effects ask
 for them: the XSPH correction (Monaghan 1992) is added to the drift velocity, r^{n+1} =
 r^n + dt (v^{n+1/2} + dv_xsph^n); a summation density replaces rho^{n+1} by its value at
-r^{n+1}; the smoothing length advances as h^{n+1} = h^n + dt dh^n alongside rho.
+r^{n+1}; the smoothing length advances as h^{n+1} = h^n + dt dh^n alongside rho, and so
+does the specific internal energy of a gas, e^{n+1} = e^n + dt E^n, with an energy equation.
 
 Using the previous step's velocity in D instead lags the
 acoustic feedback and makes a resting tank blow up (measured: hydrostatic tank, t ~ 0.8).
@@ -32,8 +33,8 @@ def kick_drift_kick(rates_fn, domain, neighbour_update, dt: float):
     """Returns ``init(state, nbrs, params)`` and ``step(state, nbrs, params)``.
 
     ``rates_fn(state, nbrs, params, lookahead) -> dict`` with ``dv`` and ``drho`` and,
-    where the effects produce them, ``rho`` (summation density), ``drift`` (XSPH) and
-    ``dh`` (smoothing-length rate).
+    where the effects produce them, ``rho`` (summation density), ``drift`` (XSPH), ``dh``
+    (smoothing-length rate) and ``de`` (energy equation; without it ``e`` stays constant).
     """
 
     def store(state, rates):
@@ -58,6 +59,8 @@ def kick_drift_kick(rates_fn, domain, neighbour_update, dt: float):
                               t=step_no.astype(dtc.dtype) * dtc, step=step_no)
         if state.h is not None:
             state = state.replace(h=state.h + dtc * state.dh)
+        if state.de is not None:
+            state = state.replace(e=state.e + dtc * state.de)
         # v_half + dt a^{n+1} = v^{n+1} + dt/2 a^{n+1}
         rates = rates_fn(state, nbrs, params, dtc)
         state = store(state, rates)

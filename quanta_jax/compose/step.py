@@ -72,7 +72,8 @@ def build_rates(model: StepModel):
     ``lookahead`` seconds ahead with the new acceleration (v + lookahead * dv), so that the
     density is advanced with a time-centred velocity (see the integrator).  The dict holds
     ``dv`` and ``drho``, plus ``rho`` with a summation density, ``drift`` with XSPH (from
-    the end-of-step velocity v + lookahead/2 dv) and ``dh`` with smoothing-length evolution.
+    the end-of-step velocity v + lookahead/2 dv), ``dh`` with smoothing-length evolution
+    and ``de`` with the energy equation (with the same time-centred velocity as drho).
     """
     names = lambda stage: [e.name for e in model.chosen if getattr(e, stage) is not None]  # noqa: E731
     # a wall model may let wall densities evolve (Morris 1997); otherwise walls keep theirs
@@ -89,6 +90,11 @@ def build_rates(model: StepModel):
         drho = _sum_stage(ctx, names("density_rate"), lambda e: e.density_rate(ctx, v_ahead),
                           jnp.zeros_like(state.rho))
         out = {"dv": dv, "drho": drho if walls_evolve else drho * fluid}
+        if "energy_equation" in model.effects:
+            with jax.named_scope("energy_equation"):
+                out["de"] = _sum_stage(ctx, names("energy_rate"),
+                                       lambda e: e.energy_rate(ctx, v_ahead),
+                                       jnp.zeros_like(state.rho)) * fluid
         if any(e in model.effects for e in SUMMATION_EFFECTS):
             out["rho"] = ctx.fields["rho"]
         if model.has("drift"):

@@ -28,6 +28,9 @@ class Params:
     wall_repulsion, wall_repulsion_distance: () D [m^2/s^2] and r0 [m] of repulsive
     boundary particles (Monaghan 1994)
     morris_beta_max: () cap of the no-slip extrapolation factor (Morris et al. 1997)
+    gas_gamma: (M,) ratio of specific heats of ideal-gas materials (1.4 for air)
+    heat_g1, heat_g2: () artificial heat coefficients (Monaghan 1992; Fulk 1994; see
+        ``physics.sph.energy``)
     """
 
     rest_density: jnp.ndarray
@@ -44,6 +47,9 @@ class Params:
     wall_repulsion: jnp.ndarray
     wall_repulsion_distance: jnp.ndarray
     morris_beta_max: jnp.ndarray
+    gas_gamma: jnp.ndarray
+    heat_g1: jnp.ndarray
+    heat_g2: jnp.ndarray
 
 
 @pytree_dataclass

@@ -34,7 +34,9 @@ class ParticleState:
     for what it lists): ``drift`` the XSPH velocity correction of the last evaluation
     [m/s]; ``h`` per-particle smoothing length [m] and ``dh`` its rate (smoothing-length
     evolution); ``wall_normal`` (N, 2) inward unit normal and ``wall_depth`` (N,) depth
-    below the wall surface of wall particles [m] (Morris 1997 walls).
+    below the wall surface of wall particles [m] (Morris 1997 walls); gas scenes: ``e``
+    specific internal energy [J/kg] (every particle; used by the ideal-gas EOS) and ``de``
+    its rate (with the energy equation).
     """
 
     r: jnp.ndarray
@@ -52,6 +54,8 @@ class ParticleState:
     dh: Optional[jnp.ndarray] = None
     wall_normal: Optional[jnp.ndarray] = None
     wall_depth: Optional[jnp.ndarray] = None
+    e: Optional[jnp.ndarray] = None
+    de: Optional[jnp.ndarray] = None
 
     @property
     def n(self) -> int:
