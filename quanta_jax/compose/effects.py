@@ -22,7 +22,14 @@ from typing import Callable, Optional
 
 import jax.numpy as jnp
 
-from quanta_jax.physics.sph import artificial_viscosity, continuity, pressure, viscosity, walls
+from quanta_jax.physics.sph import (
+    artificial_viscosity,
+    continuity,
+    multiphase,
+    pressure,
+    viscosity,
+    walls,
+)
 from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE
 
 
@@ -51,6 +58,7 @@ class Effect:
     density_rate: Optional[Callable] = None
     requires: tuple = ()
     wall_model: bool = False
+    provides: tuple = ()  # effect names whose requirement this one also satisfies
 
 
 def material_values(ctx: Context, leaf):
@@ -127,12 +135,51 @@ def _adami_fields(ctx):
     }
 
 
+# -- multi-fluid (Colagrossi & Landrini 2003 volume form; physics.sph.multiphase) --------
+# The single-fluid effect each multi-fluid effect replaces (scene validation uses this).
+MULTIPHASE_FORMS = {"pressure": "multiphase_pressure", "continuity": "multiphase_continuity"}
+
+
+def _multiphase_pair_volumes(ctx):
+    """(V_i, V_j) per pair, a wall seen through its fluid partner's material; computed once
+    per rate evaluation and shared by both multi-fluid effects."""
+    if "pair_volumes" not in ctx.fields:
+        s, f, rho0 = ctx.state, ctx.fields, ctx.params.rest_density
+        # volume of every particle at its pressure as each material k would have it
+        by_material = jnp.stack([
+            s.mass / rho0[s.material] * rho0[k] / inverse_equation_of_state(
+                dataclasses.replace(ctx, state=s.replace(material=jnp.full_like(s.material, k))),
+                f["p"])
+            for k in range(len(ctx.eos))], axis=1)
+        wall, partner = multiphase.wall_seen_by_fluid(ctx.pairs, ctx.is_fluid)
+        wall_volume = by_material[jnp.maximum(wall, 0), s.material[partner]]
+        ctx.fields["pair_volumes"] = multiphase.pair_volumes(ctx.pairs, s.mass, f["rho"], wall,
+                                                             wall_volume)
+    return ctx.fields["pair_volumes"]
+
+
+def _multiphase_continuity_density_rate(ctx, v):
+    return multiphase.volume_continuity_density_rate(ctx.pairs, ctx.dw, v, ctx.fields["rho"],
+                                                     *_multiphase_pair_volumes(ctx))
+
+
+def _multiphase_pressure_acceleration(ctx):
+    f = ctx.fields
+    return multiphase.volume_pressure_acceleration(ctx.pairs, ctx.dw, f["p"], f["rho"],
+                                                   *_multiphase_pair_volumes(ctx))
+
+
 # Registry order is the order of the fields stage.
 EFFECTS: dict[str, Effect] = {e.name: e for e in (
     Effect("continuity", "continuity density rate (Libersky & Petschek 1991)",
            density_rate=_continuity_density_rate),
     Effect("pressure", "equation of state and symmetric pressure gradient (Monaghan 1992)",
            fields=_pressure_fields, acceleration=_pressure_acceleration),
+    Effect("multiphase_continuity", "continuity in the volume form, for several fluids "
+           "(Colagrossi & Landrini 2003)", density_rate=_multiphase_continuity_density_rate),
+    Effect("multiphase_pressure", "per-material EOS and volume-form pressure gradient, for "
+           "several fluids (Colagrossi & Landrini 2003)", fields=_pressure_fields,
+           acceleration=_multiphase_pressure_acceleration, provides=("pressure",)),
     Effect("viscosity", "laminar viscosity (Morris, Fox & Zhu 1997)",
            acceleration=_viscous_acceleration),
     Effect("artificial_viscosity", "artificial viscosity, alpha/beta in the parameters "

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from quanta_jax.compose.disc_effects import DISC_EFFECTS
-from quanta_jax.compose.effects import EFFECTS
+from quanta_jax.compose.effects import EFFECTS, MULTIPHASE_FORMS
 from quanta_jax.core.precision import PRECISIONS
 from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE
 from quanta_jax.physics.sph.kernels import KERNELS
@@ -71,6 +71,24 @@ def _validate_run_control(num, add) -> None:
         add("numerics.precision", f"must be one of {PRECISIONS}, got {num.precision!r}.")
 
 
+def _validate_multiphase(scene: Scene, add) -> None:
+    """Fluids of different rest density need the multi-fluid (volume) forms; a scene lists
+    either form of each equation, not both."""
+    fluid = {g.material for g in scene.groups if g.kind == "fluid"}
+    densities = sorted({m.density for m in scene.materials if m.name in fluid})
+    for single, multi in MULTIPHASE_FORMS.items():
+        if single not in scene.effects:
+            continue
+        i = scene.effects.index(single)
+        if multi in scene.effects:
+            add(f"effects[{i}]", f"lists both {single!r} and {multi!r}: keep one ({multi!r} "
+                "when the fluids differ in density).")
+        elif len(densities) > 1:
+            add(f"effects[{i}]", f"{single!r} is the single-fluid form but the fluids have "
+                f"different rest densities {densities} kg/m^3: replace it by {multi!r} "
+                "(Colagrossi & Landrini 2003 volume form).")
+
+
 def _validate_fluid(scene: Scene, add, P) -> None:
     num = scene.numerics
 
@@ -128,6 +146,7 @@ def _validate_fluid(scene: Scene, add, P) -> None:
 
     # effects
     seen = set()
+    provided = {p for x in scene.effects if x in EFFECTS for p in EFFECTS[x].provides}
     for i, e in enumerate(scene.effects):
         if e in DISC_EFFECTS and e not in EFFECTS:
             add(f"effects[{i}]", f"{e!r} acts on discs, but the scene has no [[discs]].")
@@ -138,9 +157,10 @@ def _validate_fluid(scene: Scene, add, P) -> None:
             add(f"effects[{i}]", f"{e!r} is listed twice.")
         else:
             for req in EFFECTS[e].requires:
-                if req not in scene.effects:
+                if req not in scene.effects and req not in provided:
                     add(f"effects[{i}]", f"{e!r} needs {req!r}: add it to effects.")
         seen.add(e)
+    _validate_multiphase(scene, add)
     has_g = any(v != 0 for v in scene.body_force)
     if "body_force" in scene.effects and not has_g:
         add("body_force", "effects lists 'body_force' but body_force is [0, 0]: set the "
