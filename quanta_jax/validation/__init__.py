@@ -6,10 +6,12 @@ Each entry of ``VALIDATIONS`` is ``fn(tier, precision) -> bool`` and prints its 
 from quanta_jax.validation.brazilian import validate_brazilian
 from quanta_jax.validation.cantilever import validate_cantilever
 from quanta_jax.validation.compression import validate_compression
+from quanta_jax.validation.dam_break import validate_dam_break
 from quanta_jax.validation.energy import validate_energy
 from quanta_jax.validation.hydrostatic import validate_hydrostatic
 from quanta_jax.validation.impact import validate_impact
 from quanta_jax.validation.lac_du_bonnet import validate_lac_du_bonnet
+from quanta_jax.validation.lock_exchange import validate_lock_exchange
 from quanta_jax.validation.poiseuille import validate_poiseuille, validate_poiseuille_quanta
 
 VALIDATIONS = {
@@ -22,4 +24,6 @@ VALIDATIONS = {
     "compression": validate_compression,
     "brazilian": validate_brazilian,
     "lac_du_bonnet": validate_lac_du_bonnet,
+    "lock_exchange": validate_lock_exchange,
+    "dam_break": validate_dam_break,
 }
