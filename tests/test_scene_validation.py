@@ -3,6 +3,7 @@ import dataclasses
 
 import pytest
 
+from quanta_jax.scenes.cases import load_case
 from quanta_jax.scenes.model import Scene, SceneFormatError
 from quanta_jax.scenes.validate import SceneError, validate
 from tests.conftest import assert_refused, small_tank
@@ -19,7 +20,16 @@ def _group(scene, i, **kw):
 
 
 BASE = small_tank()
+LOCK = load_case("lock_exchange").with_numerics(dx=0.0125)
 CASES = {
+    "two fluids with the single-fluid pressure": (
+        LOCK.replace(effects=("multiphase_continuity", "pressure", "body_force", "adami_walls")),
+        "effects[1]", "replace it by 'multiphase_pressure'"),
+    "two fluids with the single-fluid continuity": (
+        LOCK.replace(effects=("continuity", "multiphase_pressure", "body_force", "adami_walls")),
+        "effects[0]", "replace it by 'multiphase_continuity'"),
+    "both pressure forms": (BASE.replace(effects=BASE.effects + ("multiphase_pressure",)),
+                            "effects[1]", "keep one"),
     "unknown effect": (BASE.replace(effects=BASE.effects[:-1] + ("viscocity", "adami_walls")),
                        "effects[4]", "viscosity"),
     "negative density": (_mat(BASE, density=-1000.0), "density", "> 0"),

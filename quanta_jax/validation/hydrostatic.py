@@ -77,3 +77,21 @@ def validate_hydrostatic(tier="full", precision="float32") -> bool:
     print(f"  wall penetrations over {e['sound_crossings']:.0f} sound-crossing times: "
           f"{e['penetrations']}  -> {'PASS' if ok else 'FAIL'}")
     return ok
+
+
+def kinetic_energy_and_drift(result, settled_from=2.0) -> dict:
+    """Long-run measures of a resting tank, over the frames at t >= ``settled_from``:
+    kinetic energy over M g H (max over the first and the last third of the frames, to see
+    growth), and the drift of the fluid's centre of mass height between the first and the
+    last settled frame, in units of dx."""
+    sim = result.simulation
+    fluid = np.asarray(sim.state.kind) == Kind.FLUID
+    m = np.asarray(sim.state.mass)[fluid].astype(np.float64)
+    frames = [fr for fr in result.frames if fr["t"] >= settled_from - 1e-9]
+    ke = np.array([0.5 * np.sum(m * np.sum(fr["v"][fluid].astype(np.float64) ** 2, 1))
+                   for fr in frames]) / (m.sum() * G * H)
+    y_cm = [np.sum(m * fr["r"][fluid, 1]) / m.sum() for fr in frames]
+    third = max(1, len(frames) // 3)
+    return {"ke_first_third": float(ke[:third].max()), "ke_last_third": float(ke[-third:].max()),
+            "ke_max": float(ke.max()),
+            "com_drift_over_dx": float(abs(y_cm[-1] - y_cm[0]) / sim.scene.numerics.dx)}

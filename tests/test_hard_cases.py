@@ -1,0 +1,103 @@
+"""Hard cases stay stable (issue 3): a dam break to t* = 8, a hydrostatic tank over > 100
+sound-crossing times, and the two-fluid lock exchange, at coarse resolution (float32).
+Goals the coarse runs do not meet are strict xfails that state the measured value."""
+import math
+
+import pytest
+
+from quanta_jax.driver.run import run
+from quanta_jax.validation.dam_break import DENSITY_GOAL, dam_break_measures, dam_break_scene
+from quanta_jax.validation.hydrostatic import (
+    GOAL,
+    hydrostatic_errors,
+    hydrostatic_scene,
+    kinetic_energy_and_drift,
+)
+from quanta_jax.validation.lock_exchange import (
+    FR_HEAVY_THEORY,
+    FR_LIGHT_THEORY,
+    TIERS,
+    lock_exchange_errors,
+    lock_exchange_scene,
+)
+
+
+@pytest.fixture(scope="module")
+def dam_break():
+    return dam_break_measures(run(dam_break_scene(dx=0.04), progress=False, log=None))
+
+
+def test_dam_break_reaches_t8_finite(dam_break):
+    assert dam_break["finite"]
+    assert dam_break["t_star_end"] >= 8.0 - 1e-3
+    # weak compressibility holds: c0 >= 10 u_max with the measured u_max
+    assert dam_break["c0_over_u_max"] >= 10.0
+
+
+@pytest.mark.xfail(strict=True, reason="H/15, no delta-SPH: measured max |rho - rho0| / rho0 "
+                   "8.2 % and 55 particle-frames beyond a wall surface (delta_sph pending)")
+def test_dam_break_density_and_walls(dam_break):
+    assert dam_break["through_wall"] == 0
+    assert dam_break["mass_error"] == 0.0
+    assert dam_break["max_density_error"] < DENSITY_GOAL
+
+
+@pytest.fixture(scope="module")
+def long_tank():
+    res = run(hydrostatic_scene(0.05, t_end=10.0), progress=False, log=None)
+    return hydrostatic_errors(res) | kinetic_energy_and_drift(res)
+
+
+def test_long_hydrostatic_tank_bounded_and_no_drift(long_tank):
+    e = long_tank
+    assert e["sound_crossings"] >= 100
+    assert e["penetrations"] == 0
+    # kinetic energy below 1e-4 M g H (rms speed < 1.4 % of sqrt(g H)) at every frame
+    assert e["ke_max"] < 1e-4
+    # the column does not sink or rise: centre of mass moves less than dx / 10 after settling
+    assert e["com_drift_over_dx"] < 0.1
+    # and still holds the hydrostatic pressure to the goal of the hydrostatic validation
+    assert e["time_averaged_bin_error"] <= GOAL
+
+
+@pytest.mark.xfail(strict=True, reason="measured: the max kinetic energy of the last third "
+                   "of t = 2..10 s is 11x that of the first third (1.5e-5 vs 1.3e-6 M g H)")
+def test_long_hydrostatic_tank_kinetic_energy_does_not_grow(long_tank):
+    assert long_tank["ke_last_third"] <= 2.0 * long_tank["ke_first_third"]
+
+
+@pytest.fixture(scope="module")
+def lock_coarse():
+    res = run(lock_exchange_scene(TIERS["coarse"]), progress=False, log=None)
+    return lock_exchange_errors(res)
+
+
+def test_lock_exchange_coarse_fronts(lock_coarse):
+    e = lock_coarse
+    assert e["finite"]
+    assert min(e["fit_frames"]) >= 5
+    # Lowe, Rottman & Linden 2005: the heavy front is the faster one (0.635 vs 0.500)
+    assert e["fr_heavy"] > e["fr_light"]
+    # at H / dx = 16 both fronts are slow; measured -26 % (light), -34 % (heavy)
+    assert math.isclose(e["fr_light"], FR_LIGHT_THEORY, rel_tol=0.4)
+    assert math.isclose(e["fr_heavy"], FR_HEAVY_THEORY, rel_tol=0.4)
+
+
+@pytest.mark.xfail(strict=True, reason="H/16: measured 13 particle-frames beyond a wall "
+                   "surface (within dx / 2 of it)")
+def test_lock_exchange_coarse_no_wall_penetration(lock_coarse):
+    assert lock_coarse["penetrations"] == 0
+
+
+@pytest.mark.slow
+def test_lock_exchange_full_tier():
+    e = lock_exchange_errors(run(lock_exchange_scene(TIERS["full"]), progress=False, log=None))
+    assert e["finite"] and e["penetrations"] == 0
+    assert e["fr_heavy"] > e["fr_light"]
+
+
+@pytest.mark.slow
+def test_dam_break_full_tier():
+    m = dam_break_measures(run(dam_break_scene(), progress=False, log=None))
+    assert m["finite"] and m["through_wall"] == 0 and m["mass_error"] == 0.0
+    assert m["max_density_error"] < DENSITY_GOAL
