@@ -1,5 +1,7 @@
 """Gas physics: ideal-gas EOS, the exact Riemann solver, and the energy equation's
 conservation properties (pair by pair, on the rates) and artificial heat."""
+import dataclasses
+
 import jax
 import numpy as np
 import pytest
@@ -46,16 +48,21 @@ def test_riemann_solver_matches_published_star_state():
 
 
 def _random_gas_state(effects, seed=0):
+    sc = sod_scene(0.02, precision="float64", effects=effects)
+    if "pressure" in effects:
+        # the single-fluid forms are refused for two densities: one gas, two pressures
+        left, right = sc.groups
+        sc = sc.replace(groups=(left, dataclasses.replace(right, material=left.material)))
     with jax.enable_x64(True):
-        sim = prepare(sod_scene(0.02, precision="float64", effects=effects))
+        sim = prepare(sc)
         s = sim.state
         rng = np.random.default_rng(seed)
         s = s.replace(v=s.v + 0.3 * rng.standard_normal(s.v.shape),
                       r=s.r + 0.002 * rng.standard_normal(s.r.shape),
                       e=s.e * (1 + 0.2 * rng.random(s.n)))
         nbrs = sim.model.neighbours.allocate(s.r)
-        dv, _, de = build_rates(sim.model)(s, nbrs, sim.params, 0.0)
-        return sim, s, np.asarray(dv), np.asarray(de)
+        rates = build_rates(sim.model)(s, nbrs, sim.params, 0.0)
+        return sim, s, np.asarray(rates["dv"]), np.asarray(rates["de"])
 
 
 @pytest.mark.parametrize("effects", [
@@ -78,7 +85,7 @@ def test_artificial_heat_moves_heat_from_hot_to_cold():
     with jax.enable_x64(True):
         sim = prepare(sod_scene(0.02, precision="float64"))
         s = sim.state
-        _, _, de = build_rates(sim.model)(s, sim.nbrs, sim.params, 0.0)
+        de = build_rates(sim.model)(s, sim.nbrs, sim.params, 0.0)["de"]
         de, x, m = np.asarray(de), np.asarray(s.r[:, 0]), np.asarray(s.mass)
     assert abs(np.sum(m * de)) < 1e-12 * np.sum(m * np.abs(de))
     near = np.abs(x) < 0.03

@@ -34,6 +34,7 @@ from quanta_jax.physics.sph import (
     density_diffusion,
     energy,
     morris_walls,
+    multiphase,
     pressure,
     repulsive_walls,
     summation_density,
@@ -73,6 +74,7 @@ class Effect:
     requires: tuple = ()
     wall_model: bool = False
     evolves_wall_density: bool = False  # walls integrate continuity too (Morris 1997)
+    provides: tuple = ()  # effect names whose requirement this one also satisfies
 
 
 def material_values(ctx: Context, leaf):
@@ -150,8 +152,9 @@ def _normalised_summation_density_fields(ctx):
 
 
 # effects that give the density (exactly one per scene)
-DENSITY_EFFECTS = ("continuity", "summation_density", "normalised_summation_density")
-SUMMATION_EFFECTS = DENSITY_EFFECTS[1:]
+DENSITY_EFFECTS = ("continuity", "multiphase_continuity", "summation_density",
+                   "normalised_summation_density")
+SUMMATION_EFFECTS = DENSITY_EFFECTS[2:]
 
 
 def _density_diffusion_rate(ctx, v):
@@ -188,17 +191,6 @@ def _pressure_acceleration(ctx):
 
 def _continuity_density_rate(ctx, v):
     return continuity.continuity_density_rate(ctx.pairs, ctx.dw, v, ctx.state.mass)
-
-
-def _volume_continuity_density_rate(ctx, v):
-    return continuity.volume_continuity_density_rate(ctx.pairs, ctx.dw, v, ctx.state.mass,
-                                                     ctx.fields["rho"])
-
-
-def _multiphase_pressure_acceleration(ctx):
-    f = ctx.fields
-    return pressure.multiphase_pressure_acceleration(ctx.pairs, ctx.dw, f["p"], f["rho"],
-                                                     ctx.state.mass)
 
 
 def _multiphase_pressure_work_rate(ctx, v):
@@ -268,6 +260,40 @@ def _adami_fields(ctx):
     }
 
 
+# -- multi-fluid (Colagrossi & Landrini 2003 volume form; physics.sph.multiphase) --------
+# The single-fluid effect each multi-fluid effect replaces (scene validation uses this).
+MULTIPHASE_FORMS = {"pressure": "multiphase_pressure", "continuity": "multiphase_continuity"}
+
+
+def _multiphase_pair_volumes(ctx):
+    """(V_i, V_j) per pair, a wall seen through its fluid partner's material; computed once
+    per rate evaluation and shared by both multi-fluid effects."""
+    if "pair_volumes" not in ctx.fields:
+        s, f, rho0 = ctx.state, ctx.fields, ctx.params.rest_density
+        # volume of every particle at its pressure as each material k would have it
+        by_material = jnp.stack([
+            s.mass / rho0[s.material] * rho0[k] / inverse_equation_of_state(
+                dataclasses.replace(ctx, state=s.replace(material=jnp.full_like(s.material, k))),
+                f["p"])
+            for k in range(len(ctx.eos))], axis=1)
+        wall, partner = multiphase.wall_seen_by_fluid(ctx.pairs, ctx.is_fluid)
+        wall_volume = by_material[jnp.maximum(wall, 0), s.material[partner]]
+        ctx.fields["pair_volumes"] = multiphase.pair_volumes(ctx.pairs, s.mass, f["rho"], wall,
+                                                             wall_volume)
+    return ctx.fields["pair_volumes"]
+
+
+def _multiphase_continuity_density_rate(ctx, v):
+    return multiphase.volume_continuity_density_rate(ctx.pairs, ctx.dw, v, ctx.fields["rho"],
+                                                     *_multiphase_pair_volumes(ctx))
+
+
+def _multiphase_pressure_acceleration(ctx):
+    f = ctx.fields
+    return multiphase.volume_pressure_acceleration(ctx.pairs, ctx.dw, f["p"], f["rho"],
+                                                   *_multiphase_pair_volumes(ctx))
+
+
 # Registry order is the order of the fields stage.
 EFFECTS: dict[str, Effect] = {e.name: e for e in (
     Effect("summation_density", "summation density (Monaghan 1992)",
@@ -283,15 +309,15 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in (
            drift=_xsph_drift),
     Effect("smoothing_length_evolution", "per-particle h with dh/dt = -h/(2 rho) drho/dt "
            "(Monaghan 1988)"),
-    Effect("multiphase_continuity", "continuity density rate in the multiphase (volume) form "
-           "(Colagrossi & Landrini 2003)", density_rate=_volume_continuity_density_rate),
     Effect("pressure", "equation of state and symmetric pressure gradient (Monaghan 1992)",
            fields=_pressure_fields, acceleration=_pressure_acceleration,
            energy_rate=_pressure_work_rate),
-    Effect("multiphase_pressure", "equation of state and the multiphase pressure gradient "
-           "(p_i + p_j) / (rho_i rho_j) (Colagrossi & Landrini 2003)",
-           fields=_pressure_fields, acceleration=_multiphase_pressure_acceleration,
-           energy_rate=_multiphase_pressure_work_rate),
+    Effect("multiphase_continuity", "continuity in the volume form, for several fluids "
+           "(Colagrossi & Landrini 2003)", density_rate=_multiphase_continuity_density_rate),
+    Effect("multiphase_pressure", "per-material EOS and volume-form pressure gradient, for "
+           "several fluids (Colagrossi & Landrini 2003)", fields=_pressure_fields,
+           acceleration=_multiphase_pressure_acceleration,
+           energy_rate=_multiphase_pressure_work_rate, provides=("pressure",)),
     Effect("viscosity", "laminar viscosity (Morris, Fox & Zhu 1997)",
            acceleration=_viscous_acceleration, energy_rate=_laminar_viscous_heating),
     Effect("artificial_viscosity", "artificial viscosity, alpha/beta in the parameters "
