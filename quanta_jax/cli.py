@@ -119,8 +119,8 @@ def main(argv=None) -> int:
     pl.set_defaults(fn=_plot)
 
     v = sub.add_parser("validate", help="run a validation against analytical/published values")
-    v.add_argument("name", help="poiseuille, poiseuille_quanta, hydrostatic, cantilever, "
-                   "impact, energy, compression, brazilian, lac_du_bonnet")
+    v.add_argument("name", help="poiseuille, poiseuille_quanta, hydrostatic, cavity, "
+                   "cavity_re1, cantilever, impact, energy, compression, brazilian, lac_du_bonnet")
     v.add_argument("--tier", choices=["coarse", "full", "study"], default="full",
                    help="coarse: fast check; full: the stated resolution; study: cost table")
     v.add_argument("--precision", choices=["float32", "float64"],

@@ -5,6 +5,7 @@ Each entry of ``VALIDATIONS`` is ``fn(tier, precision) -> bool`` and prints its 
 """
 from quanta_jax.validation.brazilian import validate_brazilian
 from quanta_jax.validation.cantilever import validate_cantilever
+from quanta_jax.validation.cavity import validate_cavity, validate_cavity_re1
 from quanta_jax.validation.compression import validate_compression
 from quanta_jax.validation.energy import validate_energy
 from quanta_jax.validation.hydrostatic import validate_hydrostatic
@@ -16,6 +17,8 @@ VALIDATIONS = {
     "poiseuille": validate_poiseuille,
     "poiseuille_quanta": validate_poiseuille_quanta,
     "hydrostatic": validate_hydrostatic,
+    "cavity": validate_cavity,
+    "cavity_re1": validate_cavity_re1,
     "cantilever": validate_cantilever,
     "impact": validate_impact,
     "energy": validate_energy,
