@@ -74,5 +74,6 @@ def test_cavity_re1_quanta_resolution():
 
 @pytest.mark.slow
 def test_cavity_re100_goal():
+    # the issue-3 goal at 50 x 50; not yet measured (30 x 30 gave 0.0254 U, see docs)
     row = run_cavity(100, 50, t_end=10.0)
     assert row["mean"] <= GOALS[100], row["mean"]

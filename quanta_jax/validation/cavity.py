@@ -57,7 +57,7 @@ def cavity_scene(re: int = 100, n_across: int = 50, kernel: str = "cubic_spline"
     """The bundled cavity ('cavity_re1' for re = 1, else 'cavity' with nu = U L / re) at
     ``n_across`` fluid particles across, with ``kernel`` at its own h / dx, and walls as
     deep as the kernel support needs.  ``t_end`` in seconds (the Re >= 100 case has
-    L/U = 1 s); frames every L/U / 10 ... as in the bundled case."""
+    L/U = 1 s); frames as in the bundled case (every L/U; Re = 1: every 0.025 s)."""
     sc = load_case("cavity_re1" if re == 1 else "cavity")
     fluid = next(g for g in sc.groups if g.kind == "fluid")
     lid = next(g for g in sc.groups if g.name == "lid")
@@ -186,7 +186,7 @@ def validate_cavity_re1(tier="full", precision="float32") -> bool:
     return True
 
 
-def cavity_study(resolutions=(20, 30, 50), kernels=tuple(KERNELS), kernel_across=30,
+def cavity_study(resolutions=(20, 30, 50), kernels=tuple(KERNELS), kernel_across=20,
                  variants=(("continuity", BASE_EFFECTS),), precision="float32",
                  re=100, t_end=10.0, figure="docs/figures/cavity_study_{precision}.png"):
     """Accuracy against cost at Re = 100: each resolution with the cubic spline, each kernel
