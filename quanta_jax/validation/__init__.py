@@ -5,6 +5,7 @@ Each entry of ``VALIDATIONS`` is ``fn(tier, precision) -> bool`` and prints its 
 """
 from quanta_jax.validation.brazilian import validate_brazilian
 from quanta_jax.validation.cantilever import validate_cantilever
+from quanta_jax.validation.cavity import validate_cavity, validate_cavity_re1
 from quanta_jax.validation.compression import validate_compression
 from quanta_jax.validation.dam_break import validate_dam_break
 from quanta_jax.validation.energy import validate_energy
@@ -20,6 +21,8 @@ VALIDATIONS = {
     "poiseuille_quanta": validate_poiseuille_quanta,
     "hydrostatic": validate_hydrostatic,
     "sod": validate_sod,
+    "cavity": validate_cavity,
+    "cavity_re1": validate_cavity_re1,
     "cantilever": validate_cantilever,
     "impact": validate_impact,
     "energy": validate_energy,
