@@ -34,12 +34,17 @@ def test_dam_break_reaches_t8_finite(dam_break):
     assert dam_break["c0_over_u_max"] >= 10.0
 
 
-@pytest.mark.xfail(strict=True, reason="H/15, no delta-SPH: measured max |rho - rho0| / rho0 "
-                   "8.2 % and 55 particle-frames beyond a wall surface (delta_sph pending)")
-def test_dam_break_density_and_walls(dam_break):
+def test_dam_break_density_within_3_percent(dam_break):
+    # with delta-SPH (Molteni & Colagrossi 2009), measured at H/15: 0.54 % (8.2 % without)
+    assert dam_break["max_density_error"] < DENSITY_GOAL
+
+
+@pytest.mark.xfail(strict=True, reason="H/15: measured one particle sliding down inside the "
+                   "left wall's first layer (0.35 dx beyond the surface, 40 particle-frames "
+                   "from t* = 5.6); mass inside the tank 0.22 % short while it is out")
+def test_dam_break_no_particle_beyond_a_wall(dam_break):
     assert dam_break["through_wall"] == 0
     assert dam_break["mass_error"] == 0.0
-    assert dam_break["max_density_error"] < DENSITY_GOAL
 
 
 @pytest.fixture(scope="module")

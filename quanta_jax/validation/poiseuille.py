@@ -35,7 +35,7 @@ WALL_MODELS = {
 DENSITY_VARIANTS = {
     "continuity": ((), ()),
     "continuity + delta-SPH": ((), ("delta_sph",)),
-    "summation (Shepard)": (("continuity",), ("summation_density",)),
+    "summation": (("continuity",), ("summation_density",)),
 }
 
 
