@@ -48,11 +48,12 @@ def test_shepard_interpolation_is_exact_for_a_constant_field():
 
 
 def test_cavity_re100_coarse():
-    # measured (float32, 20 x 20, t = 10 L/U): mean 0.038 U, max 0.175 U
+    # measured (float32, 20 x 20, t = 10 L/U, delta-SPH): mean 0.0267 U, max 0.149 U
+    # (without delta-SPH: 0.038 / 0.175)
     row = run_cavity(100, 20, t_end=10.0)
     assert row["fluid"] == 400
-    assert row["mean"] <= 0.045, row["mean"]
-    assert row["max"] <= 0.21, row["max"]
+    assert row["mean"] <= 0.032, row["mean"]
+    assert row["max"] <= 0.18, row["max"]
 
 
 def test_cavity_re1_coarse():
@@ -74,6 +75,6 @@ def test_cavity_re1_quanta_resolution():
 
 @pytest.mark.slow
 def test_cavity_re100_goal():
-    # the issue-3 goal at 50 x 50; not yet measured (30 x 30 gave 0.0254 U, see docs)
+    # the issue-3 goal at 50 x 50 (measured with delta-SPH: 0.0131 U; 30 x 30: 0.0195 U)
     row = run_cavity(100, 50, t_end=10.0)
     assert row["mean"] <= GOALS[100], row["mean"]

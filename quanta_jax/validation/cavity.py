@@ -35,7 +35,13 @@ from quanta_jax.validation.figures import error_vs_time
 # mean absolute error goals in units of U (issue 3)
 GOALS = {100: 0.02, 1000: 0.03}
 INTERIOR = slice(1, -1)  # reference points without the two boundary values
-BASE_EFFECTS = ("continuity", "pressure", "viscosity", "adami_walls")
+BASE_EFFECTS = ("continuity", "delta_sph", "pressure", "viscosity", "adami_walls")
+# density options of the study (the first is the bundled case's)
+DENSITY_VARIANTS = (
+    ("delta-SPH", BASE_EFFECTS),
+    ("continuity", tuple(e for e in BASE_EFFECTS if e != "delta_sph")),
+    ("summation", ("summation_density",) + BASE_EFFECTS[2:]),
+)
 
 
 def cavity_groups(L: float, dx: float, layers: int, lid_speed: float, material: str):
@@ -187,7 +193,7 @@ def validate_cavity_re1(tier="full", precision="float32") -> bool:
 
 
 def cavity_study(resolutions=(20, 30, 50), kernels=tuple(KERNELS), kernel_across=20,
-                 variants=(("continuity", BASE_EFFECTS),), precision="float32",
+                 variants=DENSITY_VARIANTS, precision="float32",
                  re=100, t_end=10.0, figure="docs/figures/cavity_study_{precision}.png"):
     """Accuracy against cost at Re = 100: each resolution with the cubic spline, each kernel
     at ``kernel_across``, each effect variant ``(label, effects)`` at ``kernel_across`` with
