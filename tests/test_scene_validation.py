@@ -44,6 +44,9 @@ CASES = {
                     "must exceed"),
     "box not a multiple of dx": (_group(BASE, 0, box=((0.0, 0.0), (1.0, 0.52))),
                                  "groups[0] (water).box", "multiple of dx"),
+    "group spacing without per-particle h": (_group(BASE, 0, spacing=0.1),
+                                             "groups[0] (water).spacing",
+                                             "smoothing_length_evolution"),
     "periodic axis too short": (BASE.replace(domain=dataclasses.replace(
         BASE.domain, lo=(0.0, -0.2), hi=(0.25, 1.0), periodic=(True, False)),
         groups=(dataclasses.replace(BASE.groups[0], box=((0.0, 0.0), (0.25, 0.5))),

@@ -1,12 +1,25 @@
 """Sod shock tube (2D strip) against the exact Riemann solution at t = 0.2.
 
-Coarse tier (dx = 0.01, 200 particles along x, 8 rows, float32) in the default suite; the
-full tier (dx = 0.005 and 0.0025) behind ``-m slow`` and ``quanta validate sod``.
+Coarse tier (equal-mass set-up, 100 dense columns per unit length, float32) and the
+equal-spacing set-up at dx = 0.01 in the default suite; the full tier (100 and 200 columns)
+behind ``-m slow`` and ``quanta validate sod``.
 """
 import numpy as np
 import pytest
 
 from quanta_jax.validation.sod import run_sod, validate_sod
+
+
+def test_sod_equal_mass_coarse_float32():
+    row, _ = run_sod(0.01, equal_mass=True)
+    assert row["finite"]
+    # measured (float32, cubic spline, summation density, evolving h, Monaghan 1992 heat):
+    # L1 rho 3.27e-2, u 8.91e-2, p 3.91e-2; bounds about 15 % above
+    assert row["rho"] < 3.8e-2
+    assert row["u"] < 1.03e-1
+    assert row["p"] < 4.5e-2
+    assert abs(row["energy_drift"]) < 1e-2  # measured -5.0e-3
+    assert row["max_vy"] < 0.25  # measured 0.15
 
 
 def test_sod_coarse_float32():

@@ -237,8 +237,8 @@ def _artificial_heat(rate):
         f, s, P = ctx.fields, ctx.state, ctx.params
         div_v = -scatter_terms(ctx.pairs, continuity.continuity_density_rate(
             ctx.pairs, ctx.dw, v, s.mass)) / f["rho"]
-        q = energy.artificial_heat_coefficient(ctx.h, sound_speed(ctx), div_v,
-                                               P.heat_g1, P.heat_g2)
+        h = ctx.h if s.h is None else s.h  # per particle, like q
+        q = energy.artificial_heat_coefficient(h, sound_speed(ctx), div_v, P.heat_g1, P.heat_g2)
         return rate(ctx.pairs, ctx.dw, ctx.h, s.e, f["rho"], s.mass, q)
 
     return energy_rate

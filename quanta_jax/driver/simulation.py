@@ -21,6 +21,7 @@ from quanta_jax.physics.sph.morris_walls import wall_normals
 from quanta_jax.scenes.derived import (
     cutoff,
     group_positions,
+    group_spacing,
     scene_time_step_limits,
     smoothing_length,
 )
@@ -100,7 +101,7 @@ def initial_state(scene: Scene, dtype) -> ParticleState:
     carries a specific internal energy e (gas groups: pressure / ((gamma - 1) density);
     liquid particles: 0, unused); its rate ``de`` is set by the step's ``init`` when the scene
     has the energy equation.  Optional fields only where the effects need them."""
-    r, v, kind, mat, rho, e, normal, depth = [], [], [], [], [], [], [], []
+    r, v, kind, mat, rho, e, normal, depth, spacing = [], [], [], [], [], [], [], [], []
     for g in scene.groups:
         pts = group_positions(scene, g)
         if g.kind == "wall":
@@ -117,18 +118,19 @@ def initial_state(scene: Scene, dtype) -> ParticleState:
         mat.append(np.full(n, m, np.int32))
         mt = scene.materials[m]
         rho.append(np.full(n, mt.density))
+        spacing.append(np.full(n, group_spacing(scene, g)))
         e.append(np.full(n, ideal_gas_internal_energy(g.pressure, mt.density, mt.gas_gamma)
                          if mt.eos in GASES else 0.0))
-    rho = np.concatenate(rho)
+    rho, spacing = np.concatenate(rho), np.concatenate(spacing)
     n = len(rho)
     state = ParticleState(
         r=jnp.asarray(np.concatenate(r), dtype), v=jnp.asarray(np.concatenate(v), dtype),
-        rho=jnp.asarray(rho, dtype), mass=jnp.asarray(rho * scene.numerics.dx**2, dtype),
+        rho=jnp.asarray(rho, dtype), mass=jnp.asarray(rho * spacing**2, dtype),
         kind=jnp.asarray(np.concatenate(kind)), material=jnp.asarray(np.concatenate(mat)),
         dv=jnp.zeros((n, 2), dtype), drho=jnp.zeros(n, dtype),
         t=jnp.asarray(0.0, dtype), step=jnp.asarray(0, jnp.int32))
     if "smoothing_length_evolution" in scene.effects:
-        h = jnp.full(n, smoothing_length(scene), dtype)
+        h = jnp.asarray(scene.numerics.h_over_dx * spacing, dtype)
         state = state.replace(h=h, dh=jnp.zeros_like(h))
     if "morris_walls" in scene.effects:
         state = state.replace(wall_normal=jnp.asarray(np.concatenate(normal), dtype),

@@ -25,9 +25,14 @@ def smoothing_length_growth(scene: Scene) -> float:
     return 1.02 / math.sqrt(1.0 - scene.numerics.max_density_variation)
 
 
+def group_spacing(scene: Scene, group: Group) -> float:
+    return group.spacing if group.spacing is not None else scene.numerics.dx
+
+
 def cutoff(scene: Scene) -> float:
     """Neighbour cutoff: the kernel support at the largest h the run can reach."""
-    return (KERNELS[scene.numerics.kernel].support * smoothing_length(scene)
+    widest = max([scene.numerics.dx] + [group_spacing(scene, g) for g in scene.groups])
+    return (KERNELS[scene.numerics.kernel].support * scene.numerics.h_over_dx * widest
             * smoothing_length_growth(scene))
 
 
@@ -37,7 +42,7 @@ def wall_layers_needed(scene: Scene) -> int:
 
 
 def group_positions(scene: Scene, group: Group) -> np.ndarray:
-    dx = scene.numerics.dx
+    dx = group_spacing(scene, group)
     lo, hi = group.box
     if group.frame is None:
         return lattice_box(lo, hi, dx)

@@ -61,6 +61,9 @@ class Group:
     ``pressure`` [Pa]: initial pressure of a group of an ideal-gas material (required there,
     not allowed for liquids); the specific internal energy starts at
     e = pressure / ((gas_gamma - 1) density).
+    ``spacing`` [m] replaces numerics.dx for this group (its particles then have mass
+    density * spacing^2 and h = h_over_dx * spacing; needs 'smoothing_length_evolution'), e.g.
+    equal-mass particles on both sides of a density jump.
     """
 
     name: str
@@ -71,6 +74,7 @@ class Group:
     frame: Optional[tuple] = None
     layers: Optional[int] = None
     pressure: Optional[float] = None
+    spacing: Optional[float] = None
 
 
 @dataclasses.dataclass(frozen=True)

@@ -102,10 +102,15 @@ def _validate_sph_options(scene: Scene, add) -> None:
         add("numerics.max_density_variation", "must lie in (0, 0.9) with "
             "'smoothing_length_evolution': it bounds how far h may grow (the neighbour cutoff).")
 def _validate_multiphase(scene: Scene, add) -> None:
-    """Fluids of different rest density need the multi-fluid (volume) forms; a scene lists
-    either form of each equation, not both."""
-    fluid = {g.material for g in scene.groups if g.kind == "fluid"}
-    densities = sorted({m.density for m in scene.materials if m.name in fluid})
+    """Fluids of different rest density on one spacing (so of different particle mass) need
+    the multi-fluid (volume) forms; equal-mass particles (group spacings scaled by
+    1 / sqrt(density)) may use the single-fluid forms.  A scene lists either form of each
+    equation, not both."""
+    dens = {m.name: m.density for m in scene.materials}
+    fluid = [g for g in scene.groups if g.kind == "fluid" and g.material in dens]
+    densities = sorted({dens[g.material] for g in fluid})
+    masses = [dens[g.material] * (g.spacing or scene.numerics.dx or 0.0) ** 2 for g in fluid]
+    equal_mass = bool(masses) and max(masses) <= 1.01 * min(masses)
     for single, multi in MULTIPHASE_FORMS.items():
         if single not in scene.effects:
             continue
@@ -113,7 +118,7 @@ def _validate_multiphase(scene: Scene, add) -> None:
         if multi in scene.effects:
             add(f"effects[{i}]", f"lists both {single!r} and {multi!r}: keep one ({multi!r} "
                 "when the fluids differ in density).")
-        elif len(densities) > 1:
+        elif len(densities) > 1 and not equal_mass:
             add(f"effects[{i}]", f"{single!r} is the single-fluid form but the fluids have "
                 f"different rest densities {densities} kg/m^3: replace it by {multi!r} "
                 "(Colagrossi & Landrini 2003 volume form).")
@@ -300,10 +305,19 @@ def _validate_fluid(scene: Scene, add, P) -> None:
                     f"({wall_layers_needed(scene)}): fluid at the wall would lack support.")
         if not dx_ok:
             continue
+        sp = g.spacing if g.spacing is not None else num.dx
+        if g.spacing is not None:
+            if not g.spacing > 0:
+                add(f"{f}.spacing", f"must be a positive length in metres, got {g.spacing}.")
+                continue
+            if "smoothing_length_evolution" not in scene.effects:
+                add(f"{f}.spacing", "a group spacing other than numerics.dx needs per-particle "
+                    "smoothing lengths: add 'smoothing_length_evolution' to effects.")
         for k, (a, b) in enumerate(((x0, x1), (y0, y1))):
-            if not _multiple(b - a, num.dx):
-                add(f"{f}.box", f"{'xy'[k]}-extent {b - a:g} m is not a multiple of dx = "
-                    f"{num.dx:g} m ({(b - a) / num.dx:.3f} cells): adjust the box or dx.")
+            if not _multiple(b - a, sp):
+                what = "dx" if g.spacing is None else "the group spacing"
+                add(f"{f}.box", f"{'xy'[k]}-extent {b - a:g} m is not a multiple of {what} = "
+                    f"{sp:g} m ({(b - a) / sp:.3f} cells): adjust the box or the spacing.")
                 ok = False
         if not ok or num.kernel not in KERNELS:
             continue
@@ -339,9 +353,17 @@ def _validate_fluid(scene: Scene, add, P) -> None:
                 if L < 3 * rc:
                     add("domain.periodic", f"periodic {'xy'[k]}-length {L:g} m is shorter than "
                         f"3 kernel cutoffs ({3 * rc:g} m): lengthen the domain.")
-                if not _multiple(L, num.dx):
-                    add("domain.hi", f"periodic {'xy'[k]}-length {L:g} m is not a multiple of dx"
-                        f" = {num.dx:g} m: the lattice would not close across the boundary.")
+                # one spacing: the lattice must close across the boundary; several: each
+                # group that spans the periodic axis must close its own lattice
+                mixed = any(g.spacing is not None for g in scene.groups)
+                for i, g in enumerate(scene.groups):
+                    sp = g.spacing if g.spacing is not None else num.dx
+                    spans = _is_box(g.box) and g.box[1][k] - g.box[0][k] >= L * (1 - 1e-9)
+                    if (spans or not mixed) and not _multiple(L, sp):
+                        add("domain.hi", f"periodic {'xy'[k]}-length {L:g} m is not a multiple "
+                            f"of the spacing {sp:g} m of groups[{i}] ({g.name}): the lattice "
+                            "would not close across the boundary.")
+                        break
 
     # time step
     if not P:

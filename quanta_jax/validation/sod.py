@@ -51,6 +51,35 @@ VARIANTS = (
 )
 
 
+# Equal-mass set-up (the usual SPH Sod): the light side on a coarser lattice, spacing ratio
+# 34 / 12 = 2.833 ~ sqrt(8) (masses equal to 0.35 %), per-particle h (h_over_dx x spacing,
+# evolving), summation density and the single-fluid forms.  Measured (float32, cubic spline,
+# load ~2): L1 rho 3.27e-2 / 2.64e-2 / 1.94e-2 with 100 / 200 / 400 columns on the dense side.
+EQUAL_MASS_EFFECTS = ("summation_density", "pressure", "artificial_viscosity", "energy_equation",
+                      "artificial_heat_monaghan1992", "smoothing_length_evolution")
+EQUAL_MASS_ROWS = (34, 12)  # rows across on the dense / light side
+
+
+def equal_mass_sod_scene(n_dense: int = 100, precision: str = "float32",
+                         effects=EQUAL_MASS_EFFECTS):
+    """Sod with equal particle masses: ``n_dense`` columns per unit length on the left."""
+    sc = load_case("sod_shock_tube")
+    dx = 1.0 / n_dense
+    width = EQUAL_MASS_ROWS[0] * dx
+    coarse = width / EQUAL_MASS_ROWS[1]
+    x_right = round(1.0 / coarse) * coarse  # the light side ends on its own lattice
+    left, right = sc.groups
+    return sc.replace(
+        name=f"sod_equal_mass_{n_dense}", effects=tuple(effects),
+        domain=dataclasses.replace(sc.domain, hi=(x_right, width)),
+        groups=(dataclasses.replace(left, box=((-1.0, 0.0), (0.0, width))),
+                dataclasses.replace(right, box=((0.0, 0.0), (x_right, width)),
+                                    spacing=coarse)),
+    ).with_numerics(dx=dx, precision=precision, output_times=(T_END,), t_end=T_END,
+                    # bounds h growth (the cutoff); the light side's h only shrinks here
+                    max_density_variation=0.1)
+
+
 def rows_across(kernel: str, h_over_dx: float) -> int:
     """Rows across the periodic strip: the least even number >= 3 kernel cutoffs / dx
     (scene validation asks a periodic length of at least 3 cutoffs)."""
@@ -98,11 +127,13 @@ def energy_totals(frame, mass) -> float:
 
 
 def run_sod(dx=0.005, kernel="cubic_spline", precision="float32", effects=SOD_EFFECTS,
-            output_times=(T_END,)):
-    """Run one Sod case; returns a row with the measured numbers and the result."""
+            output_times=(T_END,), equal_mass=False):
+    """Run one Sod case; returns a row with the measured numbers and the result.
+    ``equal_mass``: :func:`equal_mass_sod_scene` with 1 / dx dense columns per unit length."""
     from quanta_jax.driver.run import run
 
-    sc = sod_scene(dx, kernel, precision, effects).with_numerics(output_times=output_times)
+    sc = (equal_mass_sod_scene(round(1 / dx), precision) if equal_mass
+          else sod_scene(dx, kernel, precision, effects)).with_numerics(output_times=output_times)
     t0 = time.perf_counter()
     res = run(sc, progress=False, log=None)
     wall = time.perf_counter() - t0
@@ -126,19 +157,21 @@ def _line(r, label=""):
 
 
 def validate_sod(tier="full", precision="float32", variants=VARIANTS) -> bool:
-    """coarse: dx = 0.01; full: dx = 0.005 and 0.0025, L1 errors must decrease with
-    resolution and stay finite; study: three resolutions, every kernel at dx = 0.005, each
-    (label, effects) variant of ``variants``, a table and figures in docs/figures/."""
-    dxs = {"coarse": [0.01], "full": [0.005, 0.0025], "study": [0.01, 0.005, 0.0025]}[tier]
+    """The equal-mass set-up (:func:`equal_mass_sod_scene`) at dense spacing dx: coarse
+    0.01; full 0.01 and 0.005, L1 errors must decrease with resolution and stay finite;
+    study: 0.01, 0.005, 0.0025, then the equal-spacing multi-fluid set-up (:func:`sod_scene`)
+    with every kernel at dx = 0.005 and each (label, effects) variant of ``variants``, a
+    table and figures in docs/figures/."""
+    dxs = {"coarse": [0.01], "full": [0.01, 0.005], "study": [0.01, 0.005, 0.0025]}[tier]
     print(f"Sod shock tube (2D strip), t = {T_END}, window {WINDOW}; exact p* = "
           f"{PUBLISHED_STAR['p']}, u* = {PUBLISHED_STAR['u']}")
     print(_HEAD)
     rows, points = [], []
     for dx in dxs:
-        r, res = run_sod(dx, precision=precision)
+        r, res = run_sod(dx, precision=precision, equal_mass=True)
         rows.append(r)
-        points.append((f"dx {dx:g}", r["wall"], r["rho"]))
-        print(_line(r, variants[0][0]), flush=True)
+        points.append((f"equal mass, dx {dx:g}", r["wall"], r["rho"]))
+        print(_line(r, "equal mass, summation"), flush=True)
     ok = all(r["finite"] for r in rows)
     ok &= all(a[k] > b[k] for a, b in zip(rows, rows[1:]) for k in ("rho", "u", "p"))
     if tier == "study":
