@@ -159,16 +159,16 @@ def _line(r, label=""):
 def validate_sod(tier="full", precision="float32", variants=VARIANTS) -> bool:
     """The equal-mass set-up (:func:`equal_mass_sod_scene`) at dense spacing dx: coarse
     0.01; full 0.01 and 0.005, L1 errors must decrease with resolution and stay finite;
-    study: 0.01, 0.005, 0.0025, then the equal-spacing multi-fluid set-up (:func:`sod_scene`)
-    with every kernel at dx = 0.005 and each (label, effects) variant of ``variants``, a
+    study: 0.02, 0.01, 0.005, then the equal-spacing multi-fluid set-up (:func:`sod_scene`)
+    with every kernel at dx = 0.01 and each (label, effects) variant of ``variants``, a
     table and figures in docs/figures/."""
-    dxs = {"coarse": [0.01], "full": [0.01, 0.005], "study": [0.01, 0.005, 0.0025]}[tier]
+    dxs = {"coarse": [0.01], "full": [0.01, 0.005], "study": [0.02, 0.01, 0.005]}[tier]
     print(f"Sod shock tube (2D strip), t = {T_END}, window {WINDOW}; exact p* = "
           f"{PUBLISHED_STAR['p']}, u* = {PUBLISHED_STAR['u']}")
     print(_HEAD)
     rows, points = [], []
     for dx in dxs:
-        r, res = run_sod(dx, precision=precision, equal_mass=True)
+        r, equal_mass_res = run_sod(dx, precision=precision, equal_mass=True)
         rows.append(r)
         points.append((f"equal mass, dx {dx:g}", r["wall"], r["rho"]))
         print(_line(r, "equal mass, summation"), flush=True)
@@ -176,18 +176,17 @@ def validate_sod(tier="full", precision="float32", variants=VARIANTS) -> bool:
     ok &= all(a[k] > b[k] for a, b in zip(rows, rows[1:]) for k in ("rho", "u", "p"))
     if tier == "study":
         for name in KERNELS:
-            if name != "cubic_spline":
-                r, _ = run_sod(0.005, name, precision)
-                points.append((name, r["wall"], r["rho"]))
-                print(_line(r, variants[0][0]), flush=True)
+            r, _ = run_sod(0.01, name, precision)
+            points.append((f"equal spacing, {name}", r["wall"], r["rho"]))
+            print(_line(r, variants[0][0]), flush=True)
         for label, effects in variants[1:]:
-            r, _ = run_sod(0.005, precision=precision, effects=effects)
+            r, _ = run_sod(0.01, precision=precision, effects=effects)
             points.append((label, r["wall"], r["rho"]))
             print(_line(r, label), flush=True)
         fig = error_vs_time(points, f"docs/figures/sod_study_{precision}.png",
                             f"Sod shock tube, L1(rho) at t = 0.2, {precision}", "L1 error of rho")
         print(f"figure: {fig}")
-        print(f"figure: {sod_profiles(res, 'docs/figures/sod_profiles.png')}")
+        print(f"figure: {sod_profiles(equal_mass_res, 'docs/figures/sod_profiles.png')}")
     print("goal: finite, L1 errors decreasing with resolution:", "met" if ok else "MISSED")
     return ok
 
