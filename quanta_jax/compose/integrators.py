@@ -18,8 +18,8 @@ r^n + dt (v^{n+1/2} + dv_xsph^n); a summation density replaces rho^{n+1} by its 
 r^{n+1}; the smoothing length advances as h^{n+1} = h^n + dt dh^n alongside rho, and so
 does the specific internal energy of a gas, e^{n+1} = e^n + dt E^n, with an energy equation.
 
-Using the previous step's velocity in D instead lags the
-acoustic feedback and makes a resting tank blow up (measured: hydrostatic tank, t ~ 0.8).
+Using the previous step's velocity in D instead lags the acoustic feedback and makes a
+resting tank blow up (measured: hydrostatic tank, t ~ 0.8).
 Walls are fixed in space; their velocity is a boundary value (e.g. a sliding lid).
 """
 from __future__ import annotations

@@ -37,8 +37,9 @@ class StepModel:
     def chosen(self):
         return [EFFECTS[name] for name in EFFECTS if name in self.effects]
 
-    def has(self, stage: str) -> bool:
-        return any(getattr(e, stage) is not None for e in self.chosen)
+    def with_stage(self, stage: str) -> list:
+        """Names of the chosen effects that contribute to ``stage``."""
+        return [e.name for e in self.chosen if getattr(e, stage) is not None]
 
 
 def evaluate_fields(model: StepModel, state, nbrs, params) -> Context:
@@ -75,7 +76,7 @@ def build_rates(model: StepModel):
     the end-of-step velocity v + lookahead/2 dv), ``dh`` with smoothing-length evolution
     and ``de`` with the energy equation (with the same time-centred velocity as drho).
     """
-    names = lambda stage: [e.name for e in model.chosen if getattr(e, stage) is not None]  # noqa: E731
+    names = model.with_stage
     # a wall model may let wall densities evolve (Morris 1997); otherwise walls keep theirs
     walls_evolve = any(e.evolves_wall_density for e in model.chosen)
 
@@ -97,7 +98,7 @@ def build_rates(model: StepModel):
                                        jnp.zeros_like(state.rho)) * fluid
         if any(e in model.effects for e in SUMMATION_EFFECTS):
             out["rho"] = ctx.fields["rho"]
-        if model.has("drift"):
+        if names("drift"):
             v_end = state.v + 0.5 * lookahead * dv
             out["drift"] = _sum_stage(ctx, names("drift"), lambda e: e.drift(ctx, v_end),
                                       jnp.zeros_like(state.v)) * fluid[:, None]
