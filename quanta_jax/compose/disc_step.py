@@ -249,6 +249,11 @@ def evaluate_forces(model: DiscModel, state, nbrs, params, v, omega, v_now=None,
         with jax.named_scope("body_force"):
             g = ramped_body_force(sp.body_force, state.t, sp.body_force_ramp)
             force = force + (state.mass * free)[:, None] * g.astype(dtype)
+    if state.fluid_force is not None:
+        with jax.named_scope("fluid_load"):
+            # on every disc: a fixed disc's force is then its reaction to the fluid too
+            force = force + state.fluid_force
+            torque = torque + state.fluid_torque
     damp_f, damp_t = jnp.zeros_like(force), jnp.zeros_like(torque)
     if model.has("local_damping"):
         with jax.named_scope("local_damping"):
@@ -276,8 +281,9 @@ def carry_contact_history(contacts, old_idx, new_idx, n):
     return contacts.replace(shear=jnp.where(found, sshear[pos], 0.0), key=new_key)
 
 
-def external_power(model: DiscModel, state, params, v, force_old, force_new):
-    """Power of point loads, gravity and prescribed discs over a step (mid-step values)."""
+def external_power(model: DiscModel, state, params, v, omega, force_old, force_new):
+    """Power of point loads, gravity, a coupled fluid and prescribed discs over a step
+    (mid-step values)."""
     sp = params
     free = state.kind == DiscKind.FREE
     p = jnp.zeros((), state.u.dtype)
@@ -288,6 +294,9 @@ def external_power(model: DiscModel, state, params, v, force_old, force_new):
     if model.has("body_force"):
         g = ramped_body_force(sp.body_force, t_mid, sp.body_force_ramp).astype(v.dtype)
         p = p + jnp.sum(jnp.where(free[:, None], state.mass[:, None] * g * v, 0.0))
+    if state.fluid_force is not None:  # held constant over the step
+        p = p + jnp.sum(jnp.where(free[:, None], state.fluid_force * v, 0.0))
+        p = p + jnp.sum(jnp.where(free, state.fluid_torque * omega, 0.0))
     moved = state.kind == DiscKind.PRESCRIBED
     f_mid = 0.5 * (force_old + force_new)
     return p - jnp.sum(jnp.where(moved[:, None], f_mid * v, 0.0))
@@ -332,7 +341,7 @@ def build_disc_step(model: DiscModel):
         w_pred = w_half + 0.5 * dtc * state.torque * inv_i
         ev = evaluate_forces(model, moved, nbrs, params, v_half, w_half, v_pred, w_pred)
         e = state.energy
-        power = external_power(model, moved, params, v_half, state.force, ev.force)
+        power = external_power(model, moved, params, v_half, w_half, state.force, ev.force)
         v_new = v_half + 0.5 * dtc * ev.force * inv_m[:, None]
         w_new = w_half + 0.5 * dtc * ev.torque * inv_i
         # exact kinetic-energy share of the damping in each half kick: F_d . mean velocity

@@ -251,7 +251,7 @@ def _body_force_acceleration(ctx):
 def _adami_fields(ctx):
     f, s = ctx.fields, ctx.state
     p_wall, v_noslip, _ = walls.adami_wall_fields(ctx.pairs, ctx.w, ctx.is_fluid, f["p"],
-                                                  s.rho, s.v, ctx.g)
+                                                  s.rho, s.v, ctx.g, s.wall_acceleration)
     fluid = ctx.is_fluid
     return {
         "p": jnp.where(fluid, f["p"], p_wall),

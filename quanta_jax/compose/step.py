@@ -32,6 +32,7 @@ class StepModel:
     effects: tuple
     eos: tuple  # EOS name per material
     neighbours: NeighbourFns
+    wall_reactions: bool = False  # report the fluid's force on each wall particle
 
     @property
     def chosen(self):
@@ -72,7 +73,10 @@ def build_rates(model: StepModel):
     Accelerations use the state as given; density rates use the velocity predicted
     ``lookahead`` seconds ahead with the new acceleration (v + lookahead * dv), so that the
     density is advanced with a time-centred velocity (see the integrator).  The dict holds
-    ``dv`` and ``drho``, plus ``rho`` with a summation density, ``drift`` with XSPH (from
+    ``dv`` and ``drho``, plus ``wall_force`` with ``model.wall_reactions`` (the force of
+    the fluid on each wall particle: minus the acceleration pair terms its fluid partners
+    receive from it, times their masses; Newton's third law pair by pair), ``rho`` with a
+    summation density, ``drift`` with XSPH (from
     the end-of-step velocity v + lookahead/2 dv), ``dh`` with smoothing-length evolution
     and ``de`` with the energy equation (with the same time-centred velocity as drho).
     """
@@ -83,14 +87,17 @@ def build_rates(model: StepModel):
     def rates(state, nbrs, params, lookahead):
         ctx = evaluate_fields(model, state, nbrs, params)
         fluid = ctx.is_fluid
-        dv = _sum_stage(ctx, names("acceleration"), lambda e: e.acceleration(ctx),
-                        jnp.zeros_like(state.v))
+        dv, terms = _sum_stage(ctx, names("acceleration"), lambda e: e.acceleration(ctx),
+                               jnp.zeros_like(state.v), keep_terms=True)
         # only fluid particles move freely; walls keep their prescribed velocity
         dv = dv * fluid[:, None]
         v_ahead = state.v + lookahead * dv
         drho = _sum_stage(ctx, names("density_rate"), lambda e: e.density_rate(ctx, v_ahead),
                           jnp.zeros_like(state.rho))
         out = {"dv": dv, "drho": drho if walls_evolve else drho * fluid}
+        if model.wall_reactions:
+            with jax.named_scope("wall_reactions"):
+                out["wall_force"] = wall_reactions(ctx, terms)
         if "energy_equation" in model.effects:
             with jax.named_scope("energy_equation"):
                 out["de"] = _sum_stage(ctx, names("energy_rate"),
@@ -110,8 +117,25 @@ def build_rates(model: StepModel):
     return rates
 
 
-def _sum_stage(ctx, names, contribution, zero):
-    """Add each effect's contribution: pair terms pair by pair (one scatter), arrays as is."""
+def wall_reactions(ctx, terms):
+    """Force [N/m] the fluid exerts on each wall particle, from the pair terms of the
+    acceleration: a wall's share of a fluid-wall pair times the wall's mass (the pair forms
+    are symmetric, so this is minus the force on the fluid partner).  Wall-wall pairs and
+    per-particle terms (gravity) do not count."""
+    n = ctx.state.n
+    zero = jnp.zeros((n, 2), ctx.state.v.dtype)
+    if terms is None:
+        return zero
+    p, fluid = ctx.pairs, ctx.is_fluid
+    fj, fi = fluid[p.j][:, None], fluid[p.i][:, None]
+    acc = scatter_terms(p, PairTerms(jnp.where(fj, terms.to_i, 0.0),
+                                     jnp.where(fi, terms.to_j, 0.0)))
+    return jnp.where(fluid[:, None], zero, ctx.state.mass[:, None] * acc)
+
+
+def _sum_stage(ctx, names, contribution, zero, keep_terms=False):
+    """Add each effect's contribution: pair terms pair by pair (one scatter), arrays as is.
+    With ``keep_terms`` also return the summed pair terms (None if there are none)."""
     terms, total = None, zero
     for name in names:
         with jax.named_scope(name):
@@ -122,7 +146,7 @@ def _sum_stage(ctx, names, contribution, zero):
             total = total + out
     if terms is not None:
         total = total + scatter_terms(ctx.pairs, terms)
-    return total
+    return (total, terms) if keep_terms else total
 
 
 def build_step(model: StepModel):

@@ -9,6 +9,7 @@ accurate (the cantilever reaches its beam-theory deflection in float32).
 from __future__ import annotations
 
 import enum
+from typing import Optional
 
 import jax.numpy as jnp
 
@@ -91,6 +92,8 @@ class DiscState:
     ``force``/``torque`` the last evaluated totals (contacts, bonds, loads, damping; on fixed
     and prescribed discs these are the reactions), ``damping_force``/``damping_torque`` the
     damping part of them (for exact energy accounting), ``t`` [s], ``step``.
+    ``fluid_force`` (N, 2) / ``fluid_torque`` (N,): the load of a coupled fluid on each disc,
+    held over the solid sub-steps of one fluid step (None without a fluid).
     """
 
     r0: jnp.ndarray
@@ -114,6 +117,8 @@ class DiscState:
     energy: EnergyLedger
     t: jnp.ndarray
     step: jnp.ndarray
+    fluid_force: Optional[jnp.ndarray] = None
+    fluid_torque: Optional[jnp.ndarray] = None
 
     @property
     def n(self) -> int:

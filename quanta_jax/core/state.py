@@ -36,7 +36,11 @@ class ParticleState:
     evolution); ``wall_normal`` (N, 2) inward unit normal and ``wall_depth`` (N,) depth
     below the wall surface of wall particles [m] (Morris 1997 walls); gas scenes: ``e``
     specific internal energy [J/kg] (every particle; used by the ideal-gas EOS) and ``de``
-    its rate (with the energy equation).
+    its rate (with the energy equation).  Scenes with BPM bodies coupled through dummy
+    particles (``quanta_jax.physics.coupling``): ``wall_acceleration`` (N, 2) of every wall
+    particle [m/s^2] (zero for fixed walls), used in the wall-pressure extrapolation, and
+    ``wall_force`` (N, 2) the force the fluid exerted on each wall particle in the last
+    evaluation [N per metre of depth], summed back onto the owning disc.
     """
 
     r: jnp.ndarray
@@ -56,6 +60,8 @@ class ParticleState:
     wall_depth: Optional[jnp.ndarray] = None
     e: Optional[jnp.ndarray] = None
     de: Optional[jnp.ndarray] = None
+    wall_acceleration: Optional[jnp.ndarray] = None
+    wall_force: Optional[jnp.ndarray] = None
 
     @property
     def n(self) -> int:

@@ -19,7 +19,7 @@ from quanta_jax.core.params import SolidParams
 from quanta_jax.core.precision import real_dtype
 from quanta_jax.core.space import Domain
 from quanta_jax.driver.guards import disc_health
-from quanta_jax.driver.simulation import Simulation, output_times, schedule
+from quanta_jax.driver.simulation import Simulation, output_times, scene_domain, schedule
 from quanta_jax.scenes.discs import (
     critical_time_step,
     disc_masses,
@@ -112,6 +112,28 @@ def disc_frame_fields(model: DiscModel, state, nbrs, params) -> dict:
     return out
 
 
+def contact_neighbours(scene: Scene, discs: dict, state: DiscState, domain: Domain):
+    """``(state, neighbour fns, neighbour list)`` for a scene with contacts (the state gets
+    one shear-history slot per neighbour slot), or ``(state, None, None)`` without."""
+    if "linear_contact" not in scene.effects:
+        return state, None, None
+    num = scene.numerics
+    r_max, r_mean = float(discs["radii"].max()), float(discs["radii"].mean())
+    nfns = neighbour_list(domain, 2.0 * r_max, num.contact_skin * r_mean,
+                          num.capacity_multiplier)
+    nbrs = nfns.allocate(state.r)
+    key = nbrs.idx[0] * state.n + nbrs.idx[1]
+    state = state.replace(contacts=ContactState(
+        shear=jnp.zeros(key.shape[0], state.u.dtype), key=key))
+    return state, nfns, nbrs
+
+
+def disc_model(scene: Scene, dt: float, domain: Domain, nfns) -> DiscModel:
+    return DiscModel(domain=domain, dt=dt, effects=tuple(scene.effects),
+                     thickness=float(scene.thickness), radius_rule=scene.bond_radius_rule,
+                     neighbours=nfns)
+
+
 def prepare_discs(scene: Scene) -> Simulation:
     """Build a disc scene (already validated)."""
     num = scene.numerics
@@ -120,23 +142,12 @@ def prepare_discs(scene: Scene) -> Simulation:
     bonds = scene_bonds(scene, discs)
     state = initial_disc_state(scene, discs, bonds, dtype)
     params = solid_params(scene, discs, dtype)
-    domain = Domain(tuple(map(float, scene.domain.lo)), tuple(map(float, scene.domain.hi)),
-                    tuple(scene.domain.periodic))
+    domain = scene_domain(scene)
     limits = critical_time_step(scene, discs, bonds)
     dt_max = num.dt if num.dt is not None else min(limits.values())
     dt, chunk, n_chunks, frames = schedule(output_times(scene), dt_max, num.max_chunk_steps)
-    nfns = nbrs = None
-    if "linear_contact" in scene.effects:
-        r_max, r_mean = float(discs["radii"].max()), float(discs["radii"].mean())
-        nfns = neighbour_list(domain, 2.0 * r_max, num.contact_skin * r_mean,
-                              num.capacity_multiplier)
-        nbrs = nfns.allocate(state.r)
-        key = nbrs.idx[0] * state.n + nbrs.idx[1]
-        state = state.replace(contacts=ContactState(
-            shear=jnp.zeros(key.shape[0], dtype), key=key))
-    model = DiscModel(domain=domain, dt=dt, effects=tuple(scene.effects),
-                      thickness=float(scene.thickness), radius_rule=scene.bond_radius_rule,
-                      neighbours=nfns)
+    state, nfns, nbrs = contact_neighbours(scene, discs, state, domain)
+    model = disc_model(scene, dt, domain, nfns)
     init, step = build_disc_step(model)
     state = init(state, nbrs, params)
     # a disc crossing a fifth of its radius in one step has outrun any contact

@@ -49,24 +49,33 @@ def make_chunk(sim: Simulation):
     return jax.jit(chunk)
 
 
-def reallocate(sim: Simulation, start_state, end_state, old_capacity: int = 0):
+def reallocate_list(fns, r_start, r_end, old_capacity: int = 0):
     """A bigger neighbour buffer, sized from the end-of-chunk positions so a compressing
     flow gets room for where it is going, at least 25 % above ``old_capacity`` (a flow whose
     pair count peaks inside the chunk needs more than either end), and grown until the
     chunk's start fits too."""
-    fns = sim.model.neighbours
-    finite = bool(np.isfinite(np.asarray(end_state.r)).all())
-    r_size = end_state.r if finite else start_state.r
+    finite = bool(np.isfinite(np.asarray(r_end)).all())
+    r_size = r_end if finite else r_start
     extra = 0
     for _ in range(MAX_REALLOCATIONS):
         nbrs = fns.allocate(r_size, extra_capacity=extra)
         short = int(np.ceil(1.25 * old_capacity)) - nbrs.idx.shape[1]
         if short > 0:
             nbrs = fns.allocate(r_size, extra_capacity=extra + short)
-        if not bool(fns.update(start_state.r, nbrs).did_buffer_overflow):
+        if not bool(fns.update(r_start, nbrs).did_buffer_overflow):
             return nbrs
         old_capacity = nbrs.idx.shape[1]
     raise RuntimeError("neighbour list could not be reallocated to fit the particles")
+
+
+def reallocate(sim: Simulation, start_state, end_state, old_capacity: int = 0):
+    """:func:`reallocate_list` for a scene with one neighbour list."""
+    return reallocate_list(sim.model.neighbours, start_state.r, end_state.r, old_capacity)
+
+
+def _capacity(nbrs) -> int:
+    lists = nbrs if isinstance(nbrs, tuple) else (nbrs,)
+    return sum(int(n.idx.shape[1]) for n in lists if n is not None)
 
 
 def _frame(fields, sim, state, nbrs):
@@ -75,7 +84,8 @@ def _frame(fields, sim, state, nbrs):
 
 
 def _overflowed(nbrs) -> bool:
-    return nbrs is not None and bool(nbrs.did_buffer_overflow)
+    lists = nbrs if isinstance(nbrs, tuple) else (nbrs,)
+    return any(n is not None and bool(n.did_buffer_overflow) for n in lists)
 
 
 def _settled(sim, budget, state, nbrs) -> bool:
@@ -111,7 +121,10 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
     num = scene.numerics
     limits = ", ".join(f"{k} {v:.3g} s" for k, v in sim.limits.items())
     if log:
-        log(f"{scene.name}: {sim.state.n} particles, dt = {sim.dt:.4g} s (limits: {limits}), "
+        discs = (f" and {sim.state.discs.n} discs ({sim.substeps} solid sub-steps per step)"
+                 if sim.family == "coupled" else "")
+        log(f"{scene.name}: {sim.state.n} particles{discs}, dt = {sim.dt:.4g} s "
+            f"(limits: {limits}), "
             f"{sim.n_steps} steps in {sim.n_chunks} chunks of {sim.chunk_steps}, {num.precision}")
     writer = RunWriter(out, scene, sim.params, sim.state) if out is not None else None
     frames = []
@@ -136,13 +149,16 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
                 reallocations += 1
                 if reallocations > MAX_REALLOCATIONS * sim.n_chunks:
                     raise RuntimeError("neighbour buffer keeps overflowing")
-                bigger = reallocate(sim, state, new_state, nbrs.idx.shape[1])
-                if sim.adapt is not None:
-                    state = sim.adapt(state, nbrs, bigger)
-                nbrs = bigger
+                if sim.reallocate is not None:
+                    state, nbrs = sim.reallocate(sim, state, new_state, nbrs, new_nbrs)
+                else:
+                    bigger = reallocate(sim, state, new_state, nbrs.idx.shape[1])
+                    if sim.adapt is not None:
+                        state = sim.adapt(state, nbrs, bigger)
+                    nbrs = bigger
                 if log:
                     log(f"  neighbour buffer overflowed in chunk {c}: reallocated to "
-                        f"{nbrs.idx.shape[1]} pairs, chunk redone")
+                        f"{_capacity(nbrs)} pairs, chunk redone")
                 new_state, new_nbrs = chunk(state, nbrs, params)
             if c == 1:
                 compile_time = time.perf_counter() - tc
@@ -180,7 +196,7 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
         run_log = {"dt": sim.dt, "steps": int(state.step), "n_particles": sim.state.n,
                    "wall_time_s": wall, "compile_time_s": compile_time,
                    "reallocations": reallocations,
-                   "pair_capacity": int(nbrs.idx.shape[1]) if nbrs is not None else 0,
+                   "pair_capacity": _capacity(nbrs),
                    "limits": sim.limits, "precision": num.precision,
                    "backend": jax.default_backend()}
         if writer:

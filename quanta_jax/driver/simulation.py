@@ -15,9 +15,10 @@ from quanta_jax.core.precision import real_dtype
 from quanta_jax.core.space import Domain
 from quanta_jax.core.state import Kind, ParticleState
 from quanta_jax.driver.guards import fluid_health
-from quanta_jax.physics.sph.eos import GASES, ideal_gas_internal_energy
+from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE, GASES, ideal_gas_internal_energy
 from quanta_jax.physics.sph.kernels import get_kernel
 from quanta_jax.physics.sph.morris_walls import wall_normals
+from quanta_jax.scenes.coupled import coupling_effect
 from quanta_jax.scenes.derived import (
     cutoff,
     group_positions,
@@ -60,6 +61,10 @@ class Simulation:
     max_variation: float = math.inf
     budget: object = None
     adapt: object = None  # adapt(state, old_nbrs, new_nbrs) after a reallocation
+    # reallocate(sim, start, end, nbrs, nbrs_end) -> (start, nbrs): several neighbour lists
+    reallocate: object = None
+    substeps: int = 1  # coupled scenes: solid steps per fluid step
+    body_groups: tuple = ()  # coupled scenes: disc groups, in the order of body loads
 
     @property
     def n_steps(self) -> int:
@@ -92,6 +97,17 @@ def scene_params(scene: Scene, dtype) -> Params:
     )
 
 
+def hydrostatic_density(scene: Scene, group, pts) -> np.ndarray:
+    """Density of a liquid at rest under the vertical body force g_y: p = p_b - rho0 g_y
+    (y_top - y), the surface at the top edge of the group's box, through the inverse EOS."""
+    mt = scene.materials[scene.material_index(group.material)]
+    depth = float(group.box[1][1]) - pts[:, 1]
+    p = mt.background_pressure - mt.density * float(scene.body_force[1]) * depth
+    inverse = EQUATIONS_OF_STATE[mt.eos][1]
+    return np.asarray(inverse(p, mt.density, mt.sound_speed, mt.tait_gamma,
+                              mt.background_pressure), float)
+
+
 def has_gas(scene: Scene) -> bool:
     return any(m.eos in GASES for m in scene.materials)
 
@@ -117,7 +133,8 @@ def initial_state(scene: Scene, dtype) -> ParticleState:
         kind.append(np.full(n, int(_KINDS[g.kind]), np.int32))
         mat.append(np.full(n, m, np.int32))
         mt = scene.materials[m]
-        rho.append(np.full(n, mt.density))
+        rho.append(hydrostatic_density(scene, g, pts) if g.hydrostatic
+                   else np.full(n, mt.density))
         spacing.append(np.full(n, group_spacing(scene, g)))
         e.append(np.full(n, ideal_gas_internal_energy(g.pressure, mt.density, mt.gas_gamma)
                          if mt.eos in GASES else 0.0))
@@ -174,27 +191,42 @@ def schedule(times: list, dt_max: float, max_chunk: int):
     return dt, chunk, max(frames), frames
 
 
+def scene_domain(scene: Scene) -> Domain:
+    return Domain(tuple(map(float, scene.domain.lo)), tuple(map(float, scene.domain.hi)),
+                  tuple(scene.domain.periodic))
+
+
+def step_model(scene: Scene, dt: float, wall_reactions: bool = False) -> StepModel:
+    """The static SPH step description of a fluid scene, with its neighbour list."""
+    num = scene.numerics
+    domain = scene_domain(scene)
+    h = smoothing_length(scene)
+    nfns = neighbour_list(domain, cutoff(scene), num.skin * h, num.capacity_multiplier)
+    return StepModel(domain=domain, kernel=get_kernel(num.kernel), h=h, dt=dt,
+                     effects=tuple(scene.effects), eos=tuple(m.eos for m in scene.materials),
+                     neighbours=nfns, wall_reactions=wall_reactions)
+
+
 def prepare(scene: Scene) -> Simulation:
     """Validate ``scene`` and build its initial state, parameters, step and schedule."""
     validate(scene)
-    if scene.has_discs:
+    if scene.has_discs and not scene.has_fluid:
         from quanta_jax.driver.disc_simulation import prepare_discs
 
         return prepare_discs(scene)
+    if scene.has_fluid and coupling_effect(scene) is not None:
+        from quanta_jax.driver.coupled_simulation import prepare_coupled
+
+        return prepare_coupled(scene)
     num = scene.numerics
     dtype = real_dtype(num.precision)
     state = initial_state(scene, dtype)
     params = scene_params(scene, dtype)
-    domain = Domain(tuple(map(float, scene.domain.lo)), tuple(map(float, scene.domain.hi)),
-                    tuple(scene.domain.periodic))
-    h = smoothing_length(scene)
-    nfns = neighbour_list(domain, cutoff(scene), num.skin * h, num.capacity_multiplier)
     limits = scene_time_step_limits(scene)
     dt_max = num.dt if num.dt is not None else min(limits.values())
     dt, chunk, n_chunks, frames = schedule(output_times(scene), dt_max, num.max_chunk_steps)
-    model = StepModel(domain=domain, kernel=get_kernel(num.kernel), h=h, dt=dt,
-                      effects=tuple(scene.effects), eos=tuple(m.eos for m in scene.materials),
-                      neighbours=nfns)
+    model = step_model(scene, dt)
+    domain, nfns, h = model.domain, model.neighbours, model.h
     init, step = build_step(model)
     nbrs = nfns.allocate(state.r)
     state = init(state, nbrs, params)

@@ -33,6 +33,11 @@ def _np(x):
     return np.asarray(x)
 
 
+def _leaf_name(path) -> str:
+    """'fluid/r' for the leaf at pytree path (fluid, r); nested pytrees become groups."""
+    return "/".join(str(getattr(k, "name", k)) for k in path)
+
+
 class RunWriter:
     """Writes one run into ``path`` (truncating an existing file)."""
 
@@ -52,16 +57,20 @@ class RunWriter:
                 g.attrs[k] = v
         g.attrs["effects"] = list(scene.effects)
         pg = self.f.create_group("params")
-        for field in dataclasses.fields(params):
-            pg.create_dataset(field.name, data=_np(getattr(params, field.name)))
+        for path, leaf in jax.tree_util.tree_flatten_with_path(params)[0]:
+            pg.create_dataset(_leaf_name(path), data=_np(leaf))
         part = self.f.create_group("particles")
         part.create_dataset("kind", data=_np(state.kind))
         part.create_dataset("material", data=_np(state.material))
         part.create_dataset("mass", data=_np(state.mass))
-        if hasattr(state, "radius"):
-            part.create_dataset("radius", data=_np(state.radius))
-            part.create_dataset("bond_i", data=_np(state.bonds.i))
-            part.create_dataset("bond_j", data=_np(state.bonds.j))
+        discs = state.discs if hasattr(state, "discs") else state
+        prefix = "disc_" if discs is not state else ""
+        if hasattr(discs, "radius"):
+            if prefix:
+                part.create_dataset("disc_kind", data=_np(discs.kind))
+            part.create_dataset(prefix + "radius", data=_np(discs.radius))
+            part.create_dataset("bond_i", data=_np(discs.bonds.i))
+            part.create_dataset("bond_j", data=_np(discs.bonds.j))
         part.create_dataset("id", data=np.arange(state.n, dtype=np.int64))
         self.f.create_group("frames")
         self.frames = []
@@ -87,7 +96,7 @@ class RunWriter:
     def node_fields(self, g) -> dict:
         """Per-particle datasets of a frame (first axis N): name -> trailing shape."""
         return {k: g[k].shape[1:] for k in g if k != "r" and g[k].shape[:1] == (self.n,)
-                and not k.startswith(("bond_", "contact_"))}
+                and not k.startswith(("bond_", "contact_", "disc_", "body_"))}
 
     def write_last_good(self, state):
         """Every array of the state pytree, so a run can be inspected or restarted."""
@@ -97,8 +106,8 @@ class RunWriter:
         g.attrs["t"] = float(state.t)
         g.attrs["step"] = int(state.step)
         for path, leaf in jax.tree_util.tree_flatten_with_path(state)[0]:
-            name = "/".join(str(getattr(k, "name", k)) for k in path)
-            if name not in ("t", "step"):
+            name = _leaf_name(path)
+            if name not in ("t", "step", "fluid/t", "fluid/step"):
                 g.create_dataset(name, data=_np(leaf))
         self.f.flush()
 

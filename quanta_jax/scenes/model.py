@@ -64,6 +64,9 @@ class Group:
     ``spacing`` [m] replaces numerics.dx for this group (its particles then have mass
     density * spacing^2 and h = h_over_dx * spacing; needs 'smoothing_length_evolution'), e.g.
     equal-mass particles on both sides of a density jump.
+    ``hydrostatic``: a liquid group starts at rest in hydrostatic balance with the scene's
+    body force, p = rho0 g . (r_top - r) with r_top on the top edge of ``box`` (its density
+    from the inverse EOS), so a tank needs no gravity ramp to settle.
     """
 
     name: str
@@ -75,6 +78,7 @@ class Group:
     layers: Optional[int] = None
     pressure: Optional[float] = None
     spacing: Optional[float] = None
+    hydrostatic: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -221,6 +225,8 @@ class Scene:
     load_ramp: float = 0.0  # ramp time of point loads [s]
     bond_radius_rule: str = "quanta"  # 'quanta' or 'pfc' (physics.bpm.parallel_bond)
     seed: int = 0  # random draws (bond strengths)
+    # k_n [N/m per metre] of 'momentum_exchange_coupling'; None: rho c^2 of the stiffest fluid
+    coupling_stiffness: Optional[float] = None
 
     def replace(self, **changes) -> "Scene":
         return dataclasses.replace(self, **changes)

@@ -45,8 +45,7 @@ def validate(scene: Scene) -> None:
     add = lambda field, msg: P.append((field, msg))  # noqa: E731
     _validate_run_control(scene.numerics, add)
     if scene.has_discs and scene.has_fluid:
-        add("discs", "a scene with both fluid groups and discs needs BPM-SPH coupling, which "
-            "is not available yet: run the solid and the fluid as separate scenes.")
+        _validate_coupled(scene, add, P)
     elif scene.has_discs:
         validate_solid(scene, add)
     else:
@@ -281,6 +280,12 @@ def _validate_fluid(scene: Scene, add, P) -> None:
             add(f"{f}.pressure", f"an initial pressure is only for groups of an ideal gas; "
                 f"{g.material!r} is a liquid (its pressure follows from its density): drop "
                 "it.")
+        if g.hydrostatic and (g.kind != "fluid" or g.material in gases):
+            add(f"{f}.hydrostatic", "a hydrostatic start is for fluid groups of a liquid: "
+                "drop it.")
+        elif g.hydrostatic and "body_force" not in scene.effects:
+            add(f"{f}.hydrostatic", "a hydrostatic start needs gravity: add 'body_force' to "
+                "effects and set body_force.")
         if not _is_box(g.box):
             add(f"{f}.box", f"must be [[x0, y0], [x1, y1]] in metres, got {g.box!r}.")
             continue
@@ -378,3 +383,28 @@ def _validate_fluid(scene: Scene, add, P) -> None:
                     f"({which}): lower dt, or omit it to use the automatic step.")
         if not math.isfinite(dt_max):
             add("numerics", "could not determine a stable time step.")
+
+
+def _validate_coupled(scene: Scene, add, P) -> None:
+    """A scene with fluid groups and discs: each half on its own, plus the coupling."""
+    from quanta_jax.compose.coupling_effects import COUPLING_EFFECTS
+    from quanta_jax.scenes.coupled import fluid_part, solid_part
+
+    known = set(EFFECTS) | set(DISC_EFFECTS) | set(COUPLING_EFFECTS)
+    for i, e in enumerate(scene.effects):
+        if e not in known:
+            add(f"effects[{i}]", f"{e!r} is not a known effect.{_did_you_mean(e, known)}")
+    chosen = [e for e in scene.effects if e in COUPLING_EFFECTS]
+    if len(chosen) != 1:
+        add("effects", f"a scene with fluid groups and discs needs exactly one coupling "
+            f"effect, got {chosen or 'none'}: add 'dummy_particle_coupling' (pressure and "
+            "shear on the body; needs 'adami_walls') or 'momentum_exchange_coupling' "
+            "(QUANTA's contact impulse).")
+    if "dummy_particle_coupling" in chosen and "adami_walls" not in scene.effects:
+        add("effects", "'dummy_particle_coupling' extrapolates the fluid pressure into the "
+            "discs' dummy particles with the Adami wall model: add 'adami_walls'.")
+    if scene.coupling_stiffness is not None and not scene.coupling_stiffness > 0:
+        add("coupling_stiffness", f"must be > 0 N/m per metre, got "
+            f"{scene.coupling_stiffness}; omit it for rho c^2 of the stiffest fluid.")
+    _validate_fluid(fluid_part(scene), add, P)
+    validate_solid(solid_part(scene), add, coupled=True)

@@ -173,8 +173,9 @@ def _loads(scene, add, discs):
         add("load_ramp", f"must be >= 0 s, got {scene.load_ramp}.")
 
 
-def validate_solid(scene: Scene, add) -> None:
-    """Add every problem of a disc scene to ``add(field, message)``."""
+def validate_solid(scene: Scene, add, coupled: bool = False) -> None:
+    """Add every problem of a disc scene to ``add(field, message)``.  ``coupled``: the
+    scene's solid half, whose time step the fluid sets when the discs have no stiffness."""
     num = scene.numerics
     solid_names = _solid_materials(scene, add)
     _effects(scene, add)
@@ -230,7 +231,7 @@ def validate_solid(scene: Scene, add) -> None:
         add("bonding", "a bond effect is listed but no two discs touch within bonding.gap: "
             "check the packing or raise bonding.gap.")
     limits = critical_time_step(scene, discs, bonds)
-    if not limits and num.dt is None:
+    if not limits and num.dt is None and not coupled:
         add("effects", "nothing sets a time scale (no bonds or contacts): give numerics.dt.")
         return
     if num.dt is not None:

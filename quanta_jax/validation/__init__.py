@@ -7,6 +7,7 @@ from quanta_jax.validation.brazilian import validate_brazilian
 from quanta_jax.validation.cantilever import validate_cantilever
 from quanta_jax.validation.cavity import validate_cavity, validate_cavity_re1
 from quanta_jax.validation.compression import validate_compression
+from quanta_jax.validation.coupling import validate_coupling
 from quanta_jax.validation.dam_break import validate_dam_break
 from quanta_jax.validation.energy import validate_energy
 from quanta_jax.validation.hydrostatic import validate_hydrostatic
@@ -31,4 +32,5 @@ VALIDATIONS = {
     "lac_du_bonnet": validate_lac_du_bonnet,
     "lock_exchange": validate_lock_exchange,
     "dam_break": validate_dam_break,
+    "coupling": validate_coupling,
 }

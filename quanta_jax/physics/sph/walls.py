@@ -9,7 +9,9 @@ no-slip mirror velocity (eq. 22-23)
 
     v~_w = 2 v_w - sum_f v_f W_wf / sum_f W_wf.
 
-Here ``a_w`` is taken as zero: walls move at constant prescribed velocity.
+``a_w`` is the wall particle's own acceleration: zero for the fixed or steadily moving
+walls of a tank, the owning disc's rigid-body acceleration for dummy particles on a BPM
+body (``quanta_jax.physics.coupling.dummy_particles``).
 """
 from __future__ import annotations
 
@@ -18,11 +20,12 @@ import jax.numpy as jnp
 from quanta_jax.core.neighbours import Pairs, scatter_pairs
 
 
-def adami_wall_fields(pairs: Pairs, w, is_fluid, p, rho, v, g):
+def adami_wall_fields(pairs: Pairs, w, is_fluid, p, rho, v, g, wall_acceleration=None):
     """Extrapolated wall pressure and no-slip velocity for every particle.
 
     Returns ``(p_wall, v_noslip, has_fluid)``; entries of fluid particles are meaningless
-    and must be masked by the caller.  ``g`` is the body acceleration now (2,).
+    and must be masked by the caller.  ``g`` is the body acceleration now (2,);
+    ``wall_acceleration`` (N, 2) or None (walls that do not accelerate).
     """
     fi = is_fluid[pairs.i].astype(w.dtype)
     fj = is_fluid[pairs.j].astype(w.dtype)
@@ -37,6 +40,10 @@ def adami_wall_fields(pairs: Pairs, w, is_fluid, p, rho, v, g):
     sum_w, sum_pw, rho_r, sum_vw = sums[:, 0], sums[:, 1], sums[:, 2:4], sums[:, 4:6]
     has_fluid = sum_w > 0
     safe = jnp.where(has_fluid, sum_w, 1.0)
-    p_wall = jnp.where(has_fluid, (sum_pw + rho_r @ g) / safe, 0.0)
+    if wall_acceleration is None:
+        head = rho_r @ g
+    else:
+        head = jnp.sum(rho_r * (g - wall_acceleration), -1)
+    p_wall = jnp.where(has_fluid, (sum_pw + head) / safe, 0.0)
     v_mean = jnp.where(has_fluid[:, None], sum_vw / safe[:, None], v)
     return p_wall, 2.0 * v - v_mean, has_fluid

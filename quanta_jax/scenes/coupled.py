@@ -1,0 +1,77 @@
+"""Coupled scenes (fluid groups and discs together) as their two halves, plus the geometry
+that ties them: which fluid particles a disc displaces, and where its dummy particles sit.
+Numpy, outside jit."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from quanta_jax.compose.coupling_effects import COUPLING_EFFECTS
+from quanta_jax.compose.disc_effects import DISC_EFFECTS
+from quanta_jax.compose.effects import EFFECTS
+from quanta_jax.scenes.model import Bonding, Scene
+
+# a fluid lattice point closer than R + FLUID_CLEARANCE dx to a disc centre is displaced
+FLUID_CLEARANCE = 0.25
+
+
+def coupling_effect(scene: Scene):
+    return next((e for e in scene.effects if e in COUPLING_EFFECTS), None)
+
+
+def fluid_part(scene: Scene) -> Scene:
+    """The scene's fluid half: its groups, materials and SPH effects."""
+    return scene.replace(discs=(), solids=(), bonding=Bonding(), loads=(),
+                         effects=tuple(e for e in scene.effects if e in EFFECTS))
+
+
+def solid_part(scene: Scene) -> Scene:
+    """The scene's solid half: its discs, solids and BPM effects."""
+    return scene.replace(groups=(), materials=(),
+                         effects=tuple(e for e in scene.effects if e in DISC_EFFECTS))
+
+
+def displaced_fluid(points, centres, radii, dx) -> np.ndarray:
+    """Mask of the fluid lattice points that lie inside a disc (with a quarter-spacing
+    clearance, so that the first fluid row and the dummy surface row, dx/2 inside the disc,
+    are about dx apart)."""
+    if len(centres) == 0 or len(points) == 0:
+        return np.zeros(len(points), bool)
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(points)
+    inside = np.zeros(len(points), bool)
+    for c, r in zip(centres, radii):
+        inside[tree.query_ball_point(c, r + FLUID_CLEARANCE * dx)] = True
+    return inside
+
+
+def dummy_layout(radii, dx: float, depth: float) -> tuple:
+    """Body-frame dummy particles of each disc: ``(owner (D,), offset (D, 2))``.
+
+    A disc smaller than the fluid spacing (R < dx, e.g. the discs of a bonded BPM body at
+    the fluid's resolution) is one dummy at its centre.  A larger disc gets concentric rings
+    at radii R - (k + 1/2) dx, k = 0, 1, ..., down to ``depth`` below its surface (one kernel
+    support, so a fluid particle at the surface has full support), each ring with
+    round(2 pi rho / dx) equally spaced particles, so the surface is smooth, not a staircase.
+    """
+    owner, offset = [], []
+    for k, r in enumerate(radii):
+        if r < dx:
+            owner.append(k)
+            offset.append((0.0, 0.0))
+            continue
+        layers = max(1, math.ceil(depth / dx - 1e-9))
+        for layer in range(layers):
+            rho = r - (layer + 0.5) * dx
+            if rho < 0.5 * dx:
+                owner.append(k)
+                offset.append((0.0, 0.0))
+                break
+            m = max(1, round(2 * math.pi * rho / dx))
+            phase = 0.5 * (layer % 2) * 2 * math.pi / m  # stagger the rings
+            ang = phase + 2 * math.pi * np.arange(m) / m
+            owner.extend([k] * m)
+            offset.extend(zip(rho * np.cos(ang), rho * np.sin(ang)))
+    return np.asarray(owner, np.int64), np.asarray(offset, float).reshape(-1, 2)

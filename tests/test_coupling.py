@@ -1,0 +1,124 @@
+"""BPM-SPH coupling: the pair laws, the rigid dummy kinematics, scene checks, what the
+coupled step traces, and the coarse tier of the buoyancy / added-mass validation
+(``quanta validate coupling``; float32)."""
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from quanta_jax.driver.simulation import prepare
+from quanta_jax.physics.coupling.dummy_particles import body_loads, dummy_kinematics
+from quanta_jax.physics.coupling.momentum_exchange import momentum_exchange_forces
+from quanta_jax.scenes.cases import load_case
+from quanta_jax.scenes.validate import SceneError, validate
+from quanta_jax.validation.coupling import buoyancy, released_acceleration, submerged_scene
+from tests.test_effect_pruning import traced_scopes
+
+DISP = lambda a, b: a - b  # noqa: E731
+
+
+def _me(v_s, inv_m_b, dist=0.105, k=1e5, dt=1e-3):
+    r_s = jnp.array([[dist, 0.0]])
+    return momentum_exchange_forces(
+        r_s, jnp.asarray(v_s, float).reshape(1, 2), jnp.array([0.4]), jnp.array([True]),
+        jnp.zeros((1, 2)), jnp.zeros((1, 2)), jnp.array([inv_m_b]), jnp.array([0.1]), 0.01,
+        k, dt, DISP)
+
+
+@pytest.fixture(autouse=True)
+def _float64_for_the_pair_laws(request):
+    if "coarse" in request.node.name or "traces" in request.node.name:
+        yield
+        return
+    with jax.enable_x64(True):
+        yield
+
+
+def test_momentum_exchange_stops_the_approach_in_one_step():
+    """Against a fixed disc the impulse dt f_n / m_s cancels the approach speed exactly."""
+    on_fluid, on_disc = _me([-2.0, 0.3], 0.0)
+    dv = 1e-3 * on_fluid[0] / 0.4
+    np.testing.assert_allclose(dv, [2.0, 0.0], rtol=1e-12)
+    np.testing.assert_allclose(on_disc[0], -on_fluid[0], rtol=1e-12)
+
+
+def test_momentum_exchange_is_a_plastic_collision_between_free_bodies():
+    """Equal and opposite; both end with the same normal velocity (m_b = 2 m_s)."""
+    on_fluid, on_disc = _me([-2.0, 0.0], 1.0 / 0.8)
+    v_s = float(-2.0 + 1e-3 * on_fluid[0, 0] / 0.4)
+    v_b = float(1e-3 * on_disc[0, 0] / 0.8)
+    assert v_s == pytest.approx(v_b, rel=1e-12)
+    assert 0.4 * v_s + 0.8 * v_b == pytest.approx(0.4 * -2.0, rel=1e-12)
+
+
+def test_momentum_exchange_penalty_spring_at_rest_and_no_force_apart():
+    on_fluid, _ = _me([0.0, 0.0], 0.0, dist=0.105, k=1e5)
+    assert float(on_fluid[0, 0]) == pytest.approx(1e5 * 0.005, rel=1e-9)
+    on_fluid, _ = _me([0.0, 0.0], 0.0, dist=0.111)
+    assert float(jnp.abs(on_fluid).sum()) == 0.0
+    on_fluid, _ = _me([5.0, 0.0], 0.0, dist=0.105, k=0.0)  # separating: no pull
+    assert float(jnp.abs(on_fluid).sum()) == 0.0
+
+
+def test_dummies_move_rigidly_and_loads_give_force_and_torque():
+    offset = jnp.array([[0.1, 0.0], [0.0, 0.2]])
+    owner = jnp.array([0, 0])
+    theta, omega, alpha = 0.3, 2.0, 5.0
+    r, v, a = dummy_kinematics(owner, offset, jnp.array([[1.0, 2.0]]), jnp.array([theta]),
+                               jnp.array([[0.5, 0.0]]), jnp.array([omega]),
+                               jnp.array([[0.0, -1.0]]), jnp.array([alpha]))
+    arm0 = 0.1 * np.array([math.cos(theta), math.sin(theta)])
+    np.testing.assert_allclose(r[0], [1.0 + arm0[0], 2.0 + arm0[1]], rtol=1e-12)
+    # v = v_b + omega x arm, a = a_b + alpha x arm - omega^2 arm
+    np.testing.assert_allclose(v[0], [0.5 - omega * arm0[1], omega * arm0[0]], rtol=1e-12)
+    np.testing.assert_allclose(a[0], [-alpha * arm0[1] - omega**2 * arm0[0],
+                                      -1.0 + alpha * arm0[0] - omega**2 * arm0[1]],
+                               rtol=1e-12)
+    f, t = body_loads(owner, r - jnp.array([1.0, 2.0]), jnp.array([[0.0, 1.0], [1.0, 0.0]]), 1)
+    np.testing.assert_allclose(f[0], [1.0, 1.0])
+    arm1 = 0.2 * np.array([-math.sin(theta), math.cos(theta)])
+    assert float(t[0]) == pytest.approx(arm0[0] * 1.0 - arm1[1] * 1.0, rel=1e-12)
+
+
+def test_coupled_scene_errors_name_the_field_and_fix():
+    sc = load_case("submerged_cylinder")
+    with pytest.raises(SceneError, match="coupling effect.*dummy_particle_coupling"):
+        validate(sc.replace(effects=tuple(e for e in sc.effects
+                                          if e != "dummy_particle_coupling")))
+    with pytest.raises(SceneError, match="add 'adami_walls'"):
+        validate(sc.replace(effects=("continuity", "pressure", "body_force",
+                                     "repulsive_walls", "dummy_particle_coupling"),
+                            wall_repulsion=1.0))
+    with pytest.raises(SceneError, match="coupling_stiffness"):
+        validate(sc.replace(effects=sc.effects[:-1] + ("momentum_exchange_coupling",),
+                            coupling_stiffness=-1.0))
+
+
+def test_each_coupling_traces_only_itself():
+    dummy = traced_scopes(prepare(submerged_scene("dummy_particle_coupling", dx=0.05)))
+    assert {"dummy_particle_coupling", "wall_reactions", "fluid_load"} <= dummy
+    assert "momentum_exchange_coupling" not in dummy
+    me = traced_scopes(prepare(submerged_scene("momentum_exchange_coupling", dx=0.05)))
+    assert "momentum_exchange_coupling" in me
+    assert not {"dummy_particle_coupling", "wall_reactions"} & me
+    # a plain fluid scene has neither, nor the solid's load
+    fluid = traced_scopes(prepare(load_case("hydrostatic_tank").with_numerics(dx=0.05)))
+    assert not {"dummy_particle_coupling", "momentum_exchange_coupling", "wall_reactions",
+                "fluid_load", "solid_substeps"} & fluid
+
+
+def test_dummy_coupling_buoyancy_and_added_mass_coarse():
+    """Coarse tier (R / dx = 5, 0.6 m tank, float32).  Buoyancy: the time-averaged vertical
+    force within 4 % of rho g pi R^2 (measured 3.3 %; 2.5 % in the 1.2 m tank, the issue's
+    2 % is the full tier's goal).  Added mass: released at s = 2 the disc starts at
+    a0 = g (s - 1) / (s + 1) in open water; the tank's walls, two radii away, add about 5 %
+    more added mass (measured a0 9 % low here, 3.9 % in the 1.2 m tank), so this asserts
+    10 %, and that the acceleration is far below the 0.5 g a disc without added mass gets."""
+    b = buoyancy("dummy_particle_coupling", dx=0.02)
+    assert b["error"] < 0.04, b["ratio"]
+    assert b["fx_over_exact"] < 0.01
+    r = released_acceleration("dummy_particle_coupling", dx=0.02, settled=b)
+    assert r["error"] < 0.10, r["a0"]
+    assert abs(r["a0"]) < 0.75 * 0.5
