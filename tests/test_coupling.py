@@ -122,3 +122,36 @@ def test_dummy_coupling_buoyancy_and_added_mass_coarse():
     r = released_acceleration("dummy_particle_coupling", dx=0.02, settled=b)
     assert r["error"] < 0.10, r["a0"]
     assert abs(r["a0"]) < 0.75 * 0.5
+
+
+def test_gas_and_driven_body_conserve_momentum():
+    """Hard case: a disc driven at Mach 2.5 through gas in a periodic box (no walls, so gas
+    + body is closed).  The gas momentum must change by exactly the impulse of the force
+    that drives the body (minus the fluid's load on it), step by step: within 1 % of the
+    gas momentum gained, no NaN.  Coarse: D / dx = 10, 0.15 ms, float32."""
+    from quanta_jax.validation.gas_cylinder import gas_cylinder_scene
+
+    sc = gas_cylinder_scene(dx=0.02)
+    sc = sc.replace(domain=sc.domain.__class__((0.0, 0.0), (0.7, 0.5), (True, True)),
+                    groups=sc.groups[:1]).with_numerics(t_end=1.5e-4, output_every=1.5e-4,
+                                                        capacity_multiplier=3.0)
+    sim = prepare(sc)
+    step = jax.jit(sim.step)
+    s, n = sim.state, sim.nbrs
+    fluid = np.asarray(s.fluid.kind) == 0
+    mass = np.asarray(s.fluid.mass)[fluid, None]
+
+    def gas_momentum(st):
+        return (mass * np.asarray(st.fluid.v, np.float64)[fluid]).sum(0)
+
+    p0, impulse = gas_momentum(s), np.zeros(2)
+    for _ in range(sim.n_steps):
+        f_old = np.asarray(s.discs.fluid_force[0], np.float64)
+        s, n = step(s, n, sim.params)
+        assert not bool(n[0].did_buffer_overflow)
+        # the fluid gets -F in two half kicks: half of the old load, half of the new
+        impulse -= 0.5 * sim.dt * (f_old + np.asarray(s.discs.fluid_force[0], np.float64))
+    gained = gas_momentum(s) - p0
+    assert np.all(np.isfinite(gained))
+    assert np.linalg.norm(gained) > 0.1 * np.linalg.norm(impulse)  # the body did push
+    assert np.linalg.norm(gained - impulse) < 0.01 * np.linalg.norm(gained)

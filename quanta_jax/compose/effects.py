@@ -89,7 +89,7 @@ def _per_material_eos(ctx: Context, x, direction: int):
 
     def apply(name):
         if name in GASES:
-            return EQUATIONS_OF_STATE[name][direction](x, ctx.state.e, P.gas_gamma[mat])
+            return EQUATIONS_OF_STATE[name][direction](x, ctx.fields["e"], P.gas_gamma[mat])
         return EQUATIONS_OF_STATE[name][direction](
             x, P.rest_density[mat], P.sound_speed[mat], P.tait_gamma[mat],
             P.background_pressure[mat])
@@ -112,7 +112,7 @@ def sound_speed(ctx: Context):
     if not gas:
         return c
     mat = ctx.state.material
-    c_gas = ideal_gas_sound_speed(ctx.state.e, ctx.params.gas_gamma[mat])
+    c_gas = ideal_gas_sound_speed(ctx.fields["e"], ctx.params.gas_gamma[mat])
     return jnp.where(jnp.isin(mat, jnp.array(gas)), c_gas, c)
 
 
@@ -239,7 +239,7 @@ def _artificial_heat(rate):
             ctx.pairs, ctx.dw, v, s.mass)) / f["rho"]
         h = ctx.h if s.h is None else s.h  # per particle, like q
         q = energy.artificial_heat_coefficient(h, sound_speed(ctx), div_v, P.heat_g1, P.heat_g2)
-        return rate(ctx.pairs, ctx.dw, ctx.h, s.e, f["rho"], s.mass, q)
+        return rate(ctx.pairs, ctx.dw, ctx.h, f["e"], f["rho"], s.mass, q)
 
     return energy_rate
 
@@ -250,12 +250,19 @@ def _body_force_acceleration(ctx):
 
 def _adami_fields(ctx):
     f, s = ctx.fields, ctx.state
-    p_wall, v_noslip, _ = walls.adami_wall_fields(ctx.pairs, ctx.w, ctx.is_fluid, f["p"],
-                                                  s.rho, s.v, ctx.g, s.wall_acceleration)
     fluid = ctx.is_fluid
-    return {
+    p_wall, v_noslip, seen, e_wall = walls.adami_wall_fields(
+        ctx.pairs, ctx.w, fluid, f["p"], s.rho, s.v, ctx.g, s.wall_acceleration, f.get("e"))
+    out = {}
+    if e_wall is not None:  # a gas: walls at the temperature of the gas they face
+        out["e"] = jnp.where(fluid, f["e"], e_wall)
+        ctx = dataclasses.replace(ctx, fields=f | out)
+    return out | {
         "p": jnp.where(fluid, f["p"], p_wall),
-        "rho": jnp.where(fluid, f["rho"], inverse_equation_of_state(ctx, p_wall)),
+        # a wall particle out of every fluid particle's reach keeps its density (for a gas
+        # the inverse EOS of p = 0 is rho = 0, and 0/0 in its wall-wall pairs)
+        "rho": jnp.where(fluid, f["rho"], jnp.where(seen, inverse_equation_of_state(
+            ctx, p_wall), s.rho)),
         "v_visc": jnp.where(fluid[:, None], f["v_visc"], v_noslip),
     }
 

@@ -59,7 +59,8 @@ def evaluate_fields(model: StepModel, state, nbrs, params) -> Context:
     ctx = Context(state=state, params=params, pairs=pairs, w=w, dw=dw, h=h, kernel=model.kernel,
                   is_fluid=state.kind == Kind.FLUID, g=g.astype(state.r.dtype),
                   eos=model.eos, fields={"p": jnp.zeros_like(state.rho), "rho": state.rho,
-                                         "v_visc": state.v})
+                                         "v_visc": state.v}
+                  | ({} if state.e is None else {"e": state.e}))
     for e in model.chosen:
         if e.fields is not None:
             with jax.named_scope(e.name):

@@ -79,6 +79,8 @@ def diagnose(sim, state, nbrs, max_steps):
 
 
 def _describe(sim, prev, state, finite, variation, escaped, bad):
+    if sim.family == "coupled":
+        return _describe_coupled(sim, prev, state, finite, variation, escaped, bad)
     step = int(state.step)
     score = np.where(~finite, np.inf, variation) + escaped * 1e3
     worst = np.argsort(-score)[: min(5, int(bad.sum()))]
@@ -120,4 +122,32 @@ def _describe(sim, prev, state, finite, variation, escaped, bad):
                  "or the forces: lower numerics.cfl or numerics.dt")
     msg = (f"run went unstable at step {step} (t = {float(state.t):.6g} s): {'; '.join(what)}. "
            f"Worst particles: {rows}. Likely cause: {cause}.")
+    return msg, step, worst.tolist(), prev
+
+
+def _describe_coupled(sim, prev, state, finite, variation, escaped, bad):
+    """A coupled run: the health arrays hold the fluid particles first, then the discs,
+    each variation as a fraction of its limit (density variation, disc speed)."""
+    n = prev.fluid.n
+    step = int(state.step)
+    worst = np.argsort(-(np.where(~finite, np.inf, variation) + escaped * 1e3))
+    worst = worst[: min(5, int(bad.sum()))]
+    r = np.concatenate([np.asarray(prev.fluid.r), np.asarray(prev.discs.r)])
+    rows = ", ".join((f"particle #{i}" if i < n else f"disc #{i - n}")
+                     + f" at ({r[i, 0]:.4g}, {r[i, 1]:.4g})" for i in worst)
+    what = []
+    if (~finite).any():
+        what.append(f"{int((~finite).sum())} with NaN/Inf or (gas) e <= 0 or a local "
+                    f"Courant number above {GAS_COURANT_LIMIT}")
+    if (variation > 1).any():
+        what.append("density beyond numerics.max_density_variation or discs faster than a "
+                    "fifth of their radius per step")
+    if escaped.any():
+        what.append(f"{int(escaped.sum())} left the domain")
+    cause = (f"time step {sim.dt:.3g} s (limits: "
+             f"{', '.join(f'{k} {v:.3g} s' for k, v in sim.limits.items())}) too large for "
+             "the flow the body drives: lower numerics.cfl, or check the coupling (a body "
+             "much faster than the sound speed needs artificial viscosity)")
+    msg = (f"run went unstable at step {step} (t = {float(state.t):.6g} s): "
+           f"{'; '.join(what)}. Worst: {rows}. Likely cause: {cause}.")
     return msg, step, worst.tolist(), prev

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Optional
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from quanta_jax.driver.guards import InstabilityError, diagnose, is_healthy
@@ -22,6 +23,7 @@ from quanta_jax.io.hdf5 import RunWriter
 from quanta_jax.scenes.model import Scene
 
 MAX_REALLOCATIONS = 8
+MAX_PAIRS_PER_PARTICLE = 100  # a 2D kernel support holds ~10-30 neighbours at rest
 
 
 @dataclasses.dataclass
@@ -41,7 +43,12 @@ def make_chunk(sim: Simulation):
     def chunk(state, nbrs, params):
         def body(carry, _):
             s, n = carry
-            return step(s, n, params), None
+            new, n = step(s, n, params)
+            # once a rebuild overflows, the list misses pairs: hold the last good state so
+            # the redone chunk's bigger list is sized from valid positions
+            held = _overflow_flag(n)
+            new = jax.tree_util.tree_map(lambda a, b: jnp.where(held, a, b), s, new)
+            return (new, n), None
 
         (state, nbrs), _ = jax.lax.scan(body, (state, nbrs), None, length=sim.chunk_steps)
         return state, nbrs
@@ -56,12 +63,13 @@ def reallocate_list(fns, r_start, r_end, old_capacity: int = 0):
     chunk's start fits too."""
     finite = bool(np.isfinite(np.asarray(r_end)).all())
     r_size = r_end if finite else r_start
-    extra = 0
+    n = r_size.shape[0]
     for _ in range(MAX_REALLOCATIONS):
-        nbrs = fns.allocate(r_size, extra_capacity=extra)
+        nbrs = fns.allocate(r_size)
         short = int(np.ceil(1.25 * old_capacity)) - nbrs.idx.shape[1]
         if short > 0:
-            nbrs = fns.allocate(r_size, extra_capacity=extra + short)
+            # jax-md's extra_capacity counts pairs per particle (and cell slots)
+            nbrs = fns.allocate(r_size, extra_capacity=-(-short // n))
         if not bool(fns.update(r_start, nbrs).did_buffer_overflow):
             return nbrs
         old_capacity = nbrs.idx.shape[1]
@@ -83,9 +91,15 @@ def _frame(fields, sim, state, nbrs):
     return {"t": float(state.t), "step": int(state.step)} | out
 
 
-def _overflowed(nbrs) -> bool:
+def _overflow_flag(nbrs):
+    """Traced: has any of the neighbour lists overflowed?"""
     lists = nbrs if isinstance(nbrs, tuple) else (nbrs,)
-    return any(n is not None and bool(n.did_buffer_overflow) for n in lists)
+    flags = [n.did_buffer_overflow for n in lists if n is not None]
+    return jnp.any(jnp.stack(flags)) if flags else jnp.asarray(False)
+
+
+def _overflowed(nbrs) -> bool:
+    return bool(_overflow_flag(nbrs))
 
 
 def _settled(sim, budget, state, nbrs) -> bool:
@@ -159,6 +173,18 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
                 if log:
                     log(f"  neighbour buffer overflowed in chunk {c}: reallocated to "
                         f"{_capacity(nbrs)} pairs, chunk redone")
+                if _capacity(nbrs) > MAX_PAIRS_PER_PARTICLE * sim.state.n:
+                    msg = (f"run stopped in chunk {c} (t = {float(state.t):.6g} s): the "
+                           f"neighbour list needs {_capacity(nbrs)} pairs, more than "
+                           f"{MAX_PAIRS_PER_PARTICLE} per particle: particles are clumping "
+                           "(typically fluid piling up against a body or wall that gives it "
+                           "no kernel support, or a time step too large for the impact "
+                           "speed).")
+                    if writer:
+                        writer.write_last_good(state)
+                        msg += f" Last good state (step {int(state.step)}) saved in {out}."
+                    status, message = "unstable", msg
+                    raise InstabilityError(msg, int(state.step), [])
                 new_state, new_nbrs = chunk(state, nbrs, params)
             if c == 1:
                 compile_time = time.perf_counter() - tc

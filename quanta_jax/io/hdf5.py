@@ -4,9 +4,10 @@ Layout (all numpy-readable with h5py)::
 
     /                attrs: quanta_jax_version, scene_name, status, message
     /scene           attrs: toml (the scene as TOML text), and each numerics field
-    /params/<leaf>   the parameter pytree
+    /params/<leaf>   the parameter pytree (coupled: params/fluid/..., params/solid/...)
     /particles/      kind, material, mass, id (constant over the run); discs also radius and
-                     the bond list bond_i, bond_j (frames hold bond_intact etc. per bond)
+                     the bond list bond_i, bond_j (frames hold bond_intact etc. per bond);
+                     coupled runs: the SPH particles, plus disc_kind, disc_radius, bond_*
     /frames/NNNNNN/  r, v and the family's fields (fluid: rho, p; discs: u, theta, omega,
                      force, torque, stress, bond state); attrs t, step, energy terms
     /last_good/      the last state known to be good, written when a run goes unstable
@@ -156,6 +157,14 @@ class RunData:
         return int(np.argmin(np.abs(self.t - t)))
 
 
+def _datasets(group) -> dict:
+    """Every dataset under ``group`` by its path ('fluid/r' in a coupled run's groups)."""
+    out = {}
+    group.visititems(lambda name, obj: out.__setitem__(name, obj[()])
+                     if isinstance(obj, h5py.Dataset) else None)
+    return out
+
+
 def load(path) -> RunData:
     """Read a run file written by :class:`RunWriter`."""
     with h5py.File(path, "r") as f:
@@ -177,7 +186,7 @@ def load(path) -> RunData:
         lg = None
         if "last_good" in f:
             g = f["last_good"]
-            lg = {k: g[k][()] for k in g} | dict(g.attrs)
+            lg = _datasets(g) | dict(g.attrs)
         return RunData(
             path=Path(path), scene_toml=f["scene"].attrs["toml"],
             status=f.attrs["status"], message=f.attrs.get("message", ""),
@@ -187,4 +196,4 @@ def load(path) -> RunData:
             kind=f["particles/kind"][()], material=f["particles/material"][()],
             mass=f["particles/mass"][()],
             radius=f["particles/radius"][()] if "particles/radius" in f else None,
-            params={k: f["params"][k][()] for k in f["params"]}, log=log, last_good=lg)
+            params=_datasets(f["params"]), log=log, last_good=lg)

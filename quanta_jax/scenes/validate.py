@@ -123,7 +123,7 @@ def _validate_multiphase(scene: Scene, add) -> None:
                 "(Colagrossi & Landrini 2003 volume form).")
 
 
-def _validate_fluid(scene: Scene, add, P) -> None:
+def _validate_fluid(scene: Scene, add, P, dummy_walls: bool = False) -> None:
     num = scene.numerics
 
     # numerics first: geometry checks need dx
@@ -258,7 +258,8 @@ def _validate_fluid(scene: Scene, add, P) -> None:
     if "wall" in kinds and not wall_models:
         known = [n for n, e in EFFECTS.items() if e.wall_model]
         add("effects", f"the scene has wall groups but no wall model: add one of {known}.")
-    if wall_models and "wall" not in kinds:
+    # a body's dummy particles are wall particles too (coupled scenes)
+    if wall_models and "wall" not in kinds and not dummy_walls:
         add("effects", f"lists {wall_models[0]!r} but no group has kind = 'wall'.")
     positions = []
     for i, g in enumerate(scene.groups):
@@ -406,5 +407,6 @@ def _validate_coupled(scene: Scene, add, P) -> None:
     if scene.coupling_stiffness is not None and not scene.coupling_stiffness > 0:
         add("coupling_stiffness", f"must be > 0 N/m per metre, got "
             f"{scene.coupling_stiffness}; omit it for rho c^2 of the stiffest fluid.")
-    _validate_fluid(fluid_part(scene), add, P)
+    _validate_fluid(fluid_part(scene), add, P,
+                    dummy_walls="dummy_particle_coupling" in chosen)
     validate_solid(solid_part(scene), add, coupled=True)

@@ -10,6 +10,7 @@ from quanta_jax.validation.compression import validate_compression
 from quanta_jax.validation.coupling import validate_coupling
 from quanta_jax.validation.dam_break import validate_dam_break
 from quanta_jax.validation.energy import validate_energy
+from quanta_jax.validation.gas_cylinder import validate_gas_cylinder
 from quanta_jax.validation.hydrostatic import validate_hydrostatic
 from quanta_jax.validation.impact import validate_impact
 from quanta_jax.validation.lac_du_bonnet import validate_lac_du_bonnet
@@ -33,4 +34,5 @@ VALIDATIONS = {
     "lock_exchange": validate_lock_exchange,
     "dam_break": validate_dam_break,
     "coupling": validate_coupling,
+    "gas_cylinder": validate_gas_cylinder,
 }

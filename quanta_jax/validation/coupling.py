@@ -125,21 +125,22 @@ def released_acceleration(coupling="dummy_particle_coupling", dx=0.02, s=2.0,
 
 def validate_coupling(tier="full", precision="float32") -> bool:
     """Buoyancy and added mass, both couplings; the goals hold for the dummy coupling."""
-    dxs = {"coarse": [0.02], "full": [0.02, 0.01], "study": [0.04, 0.02, 0.01]}[tier]
+    runs = {"coarse": [(0.6, 0.02)], "full": [(1.2, 0.02), (1.2, 0.01)],
+            "study": [(0.6, 0.04), (0.6, 0.02), (1.2, 0.02), (1.2, 0.01)]}[tier]
     ok = True
-    print(f"coupling checks, {precision}: fixed disc R = 0.1 m in a 0.6 m tank; released "
-          "s = 2")
-    print("| coupling | R/dx | particles | F_y / (rho g pi R^2) | wobble | a0 / exact | "
-          "wall [s] |")
-    print("|---|---|---|---|---|---|---|")
+    print(f"coupling checks, {precision}: fixed disc R = 0.1 m in a square tank; released "
+          "at s = 2")
+    print("| coupling | tank [m] | R/dx | particles | F_y / (rho g pi R^2) | wobble | "
+          "a0 / (g (s-1)/(s+1)) | wall [s] |")
+    print("|---|---|---|---|---|---|---|---|")
     for coupling in COUPLINGS:
-        for dx in dxs:
-            b = buoyancy(coupling, dx, precision)
-            r = released_acceleration(coupling, dx, 2.0, precision, settled=b)
-            print(f"| {coupling} | {b['R_over_dx']:.0f} | {b['particles']} | "
+        for tank, dx in runs:
+            b = buoyancy(coupling, dx, precision, tank)
+            r = released_acceleration(coupling, dx, 2.0, precision, settled=b, tank=tank)
+            print(f"| {coupling} | {tank} | {b['R_over_dx']:.0f} | {b['particles']} | "
                   f"{b['ratio']:.4f} | {b['wobble']:.4f} | {r['a0'] / r['exact']:.4f} | "
                   f"{b['wall_s'] + r['wall_s']:.0f} |")
-            if coupling == "dummy_particle_coupling" and dx == dxs[-1]:
+            if coupling == "dummy_particle_coupling" and (tank, dx) == runs[-1]:
                 ok &= b["error"] < BUOYANCY_GOAL and r["error"] < RELEASE_GOAL
     print(f"goals (dummy coupling, finest): buoyancy within {BUOYANCY_GOAL:.0%}, a0 within "
           f"{RELEASE_GOAL:.0%} -> {'PASS' if ok else 'FAIL'}")
