@@ -16,6 +16,8 @@ DISC_EFFECTS = {
                      "break at a normal or shear force (Potyondy & Cundall 2004)",
     "local_damping": "local non-viscous damping -alpha |F| sign(v) (Cundall 1987)",
     "viscous_damping": "mass-proportional viscous damping -c m v",
+    "wall_contacts": "flat walls ([[walls]]: platens) touching discs through the linear "
+                     "contact law with friction (PFC ball-facet stiffness k_n = 2 t E_c)",
     "point_loads": "point forces and moments on chosen discs, ramped",
     "body_force": "uniform body acceleration (gravity), optionally ramped",
 }

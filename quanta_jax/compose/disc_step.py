@@ -14,7 +14,8 @@ Velocity Verlet (kick-drift-kick) for discs with rotation:
     v^{n+1}   = v^{n+1/2} + dt/2 F^{n+1} / m
 
 Fixed discs never move; prescribed discs keep their velocity and spin; both record the
-force the others exert on them (a platen's load).
+force the others exert on them (a platen's load).  Flat walls (effect 'wall_contacts')
+advance by dt v_w in the drift and record the force the discs exert on them.
 """
 from __future__ import annotations
 
@@ -43,6 +44,17 @@ from quanta_jax.physics.bpm.parallel_bond import (
     parallel_bond_stiffness,
     parallel_bond_stresses,
 )
+from quanta_jax.physics.bpm.wall_contact import wall_contact_forces, wall_stiffness
+
+
+@dataclasses.dataclass(frozen=True)
+class WallModel:
+    """Static geometry of the flat walls: ``point`` and unit inward ``normal`` per wall at
+    t = 0 (tuples of pairs) and the solid ``material`` index of each."""
+
+    point: tuple
+    normal: tuple
+    material: tuple
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,6 +67,7 @@ class DiscModel:
     thickness: float
     radius_rule: str  # 'quanta' or 'pfc', see physics.bpm.parallel_bond.bond_radii
     neighbours: Optional[NeighbourFns]  # None when the scene has no contacts
+    walls: Optional[WallModel] = None  # with the effect 'wall_contacts'
 
     def has(self, name: str) -> bool:
         return name in self.effects
@@ -79,6 +92,7 @@ class Evaluation:
     pair_stress: Optional[jnp.ndarray]  # (N, 2, 2) sum of (x_c - x_i) (x) f_c (with_stress)
     bond_loads: Optional[tuple]  # (F_n, F_s, M) per bond
     contact_force: Optional[jnp.ndarray]  # (P, 2) force on i per neighbour slot
+    walls: object = None  # WallState with the new shear history and reactions
 
 
 def _scatter(n, i, j, to_i, to_j):
@@ -203,6 +217,32 @@ def _contact_terms(model: DiscModel, state, nbrs, params, v, omega, v_now, omega
             force_i)
 
 
+def _wall_terms(model: DiscModel, state, params, v, omega, with_stress):
+    """Disc-wall contacts (free discs only): per-disc (N, width) terms, new WallState,
+    strain energy and friction loss."""
+    w, walls, dtype = model.walls, state.walls, state.u.dtype
+    mat = jnp.asarray(w.material, jnp.int32)
+    p0, nrm = jnp.asarray(w.point, dtype), jnp.asarray(w.normal, dtype)
+    # (r0 - p0) + (u - offset): differences of small numbers, accurate in float32
+    rel = ((state.r0[:, None, :] - p0[None]) + (state.u + state.u_lo)[:, None, :]
+           - (walls.offset + walls.offset_lo)[None])
+    stiff = wall_stiffness(params.contact_modulus[mat], params.contact_stiffness_ratio[mat],
+                           model.thickness)
+    force, torque, shear, touching, (strain, loss, _) = wall_contact_forces(
+        rel, v, omega, state.radius, nrm, walls.velocity, walls.shear, stiff,
+        params.friction[mat], jnp.asarray(model.dt, dtype))
+    free = (state.kind == DiscKind.FREE)[:, None]
+    act = (touching & free).astype(dtype)
+    force, torque = force * act[..., None], torque * act
+    cols = [jnp.sum(force, 1), jnp.sum(torque, 1)[:, None]]
+    if with_stress:  # (x_c - x_i) (x) f = (-R n) (x) f
+        arm = -state.radius[:, None, None] * nrm[None]
+        cols.append(jnp.sum(_dyad(arm, force), 1).reshape(-1, 4))
+    new = walls.replace(shear=shear * act, force=-jnp.sum(force, 0))
+    return (jnp.concatenate(cols, 1), new, jnp.sum(strain * act),
+            jnp.sum(jnp.where(free, loss, 0.0)))
+
+
 def evaluate_forces(model: DiscModel, state, nbrs, params, v, omega, v_now=None,
                     omega_now=None, with_stress: bool = False) -> Evaluation:
     """Forces and torques on every disc at ``state``'s configuration.
@@ -221,8 +261,9 @@ def evaluate_forces(model: DiscModel, state, nbrs, params, v, omega, v_now=None,
     zero = jnp.zeros((), dtype)
     total = jnp.zeros((n, width), dtype)
     losses = {"friction": zero, "dashpot": zero, "breakage": zero}
-    strain = {"bond": zero, "contact": zero}
+    strain = {"bond": zero, "contact": zero, "wall": zero}
     bonds, contacts, bond_loads, contact_force = state.bonds, state.contacts, None, None
+    walls = state.walls
     if model.bond_effect is not None:
         with jax.named_scope(model.bond_effect):
             (ti, tj), bonds, u_bond, released, bond_loads = _bond_terms(model, state, sp,
@@ -236,6 +277,12 @@ def evaluate_forces(model: DiscModel, state, nbrs, params, v, omega, v_now=None,
             # padding slots carry index n: segment_sum drops them
             total = total + _scatter(n, nbrs.idx[0], nbrs.idx[1], ti, tj)
             strain["contact"], losses["friction"], losses["dashpot"] = u_c, fric, dash
+    if model.has("wall_contacts"):
+        with jax.named_scope("wall_contacts"):
+            terms, walls, strain["wall"], fric_w = _wall_terms(model, state, sp, v, omega,
+                                                               with_stress)
+            total = total + terms
+            losses["friction"] = losses["friction"] + fric_w
     force, torque = total[:, :2], total[:, 2]
     pair_stress = total[:, 3:].reshape(n, 2, 2) if with_stress else None
     # loads act on free discs only, so a fixed or prescribed disc's force is its reaction
@@ -263,7 +310,7 @@ def evaluate_forces(model: DiscModel, state, nbrs, params, v, omega, v_now=None,
     return Evaluation(force=force + damp_f, torque=torque + damp_t, damping_force=damp_f,
                       damping_torque=damp_t, bonds=bonds,
                       contacts=contacts, losses=losses, strain=strain, pair_stress=pair_stress,
-                      bond_loads=bond_loads, contact_force=contact_force)
+                      bond_loads=bond_loads, contact_force=contact_force, walls=walls)
 
 
 def carry_contact_history(contacts, old_idx, new_idx, n):
@@ -302,7 +349,7 @@ def build_disc_step(model: DiscModel):
         ev = evaluate_forces(model, state, nbrs, params, state.v, state.omega)
         return state.replace(force=ev.force, torque=ev.torque, damping_force=ev.damping_force,
                              damping_torque=ev.damping_torque, bonds=ev.bonds,
-                             contacts=ev.contacts)
+                             contacts=ev.contacts, walls=ev.walls)
 
     def step(state, nbrs, params):
         dtc = jnp.asarray(dt, state.u.dtype)
@@ -324,8 +371,13 @@ def build_disc_step(model: DiscModel):
             contacts = lax.cond(changed, lambda c: carry_contact_history(
                 c, nbrs.idx, new_nbrs.idx, state.n), lambda c: c, contacts)
             nbrs = new_nbrs
+        walls = state.walls
+        if walls is not None:
+            offset, offset_lo = compensated_add(walls.offset, walls.offset_lo,
+                                                dtc * walls.velocity)
+            walls = walls.replace(offset=offset, offset_lo=offset_lo)
         moved = state.replace(u=u, u_lo=u_lo, theta=theta, theta_lo=theta_lo,
-                              contacts=contacts, step=step_no,
+                              contacts=contacts, walls=walls, step=step_no,
                               t=step_no.astype(dtc.dtype) * dtc)
         # predicted v^{n+1} = v^n + dt a^n for velocity-proportional forces
         v_pred = v_half + 0.5 * dtc * state.force * inv_m[:, None]
@@ -333,6 +385,9 @@ def build_disc_step(model: DiscModel):
         ev = evaluate_forces(model, moved, nbrs, params, v_half, w_half, v_pred, w_pred)
         e = state.energy
         power = external_power(model, moved, params, v_half, state.force, ev.force)
+        if walls is not None:  # work of the walls on the discs: -reaction . v_w
+            power = power - jnp.sum(0.5 * (state.walls.force + ev.walls.force)
+                                    * walls.velocity)
         v_new = v_half + 0.5 * dtc * ev.force * inv_m[:, None]
         w_new = w_half + 0.5 * dtc * ev.torque * inv_i
         # exact kinetic-energy share of the damping in each half kick: F_d . mean velocity
@@ -349,7 +404,7 @@ def build_disc_step(model: DiscModel):
         new = moved.replace(v=v_new, omega=w_new, force=ev.force, torque=ev.torque,
                             damping_force=ev.damping_force,
                             damping_torque=ev.damping_torque, bonds=ev.bonds,
-                            contacts=ev.contacts, energy=energy)
+                            contacts=ev.contacts, walls=ev.walls, energy=energy)
         return new, nbrs
 
     return init, step
@@ -363,8 +418,11 @@ def energy_budget(model: DiscModel, state, nbrs, params) -> dict:
                                  + state.inertia * state.omega**2, 0.0))
     e = state.energy
     losses = e.damping + e.friction + e.dashpot + e.breakage
-    total = ke + ev.strain["bond"] + ev.strain["contact"] + losses - e.external_work
-    return {"kinetic": ke, "bond_strain": ev.strain["bond"],
-            "contact_strain": ev.strain["contact"], "external_work": e.external_work,
-            "damping": e.damping, "friction": e.friction, "dashpot": e.dashpot,
-            "breakage": e.breakage, "total": total}
+    strain = ev.strain["bond"] + ev.strain["contact"] + ev.strain["wall"]
+    out = {"kinetic": ke, "bond_strain": ev.strain["bond"],
+           "contact_strain": ev.strain["contact"], "external_work": e.external_work,
+           "damping": e.damping, "friction": e.friction, "dashpot": e.dashpot,
+           "breakage": e.breakage, "total": ke + strain + losses - e.external_work}
+    if model.has("wall_contacts"):
+        out["wall_strain"] = ev.strain["wall"]
+    return out

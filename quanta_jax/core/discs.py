@@ -9,6 +9,7 @@ accurate (the cantilever reaches its beam-theory deflection in float32).
 from __future__ import annotations
 
 import enum
+from typing import Optional
 
 import jax.numpy as jnp
 
@@ -67,9 +68,10 @@ class ContactState:
 class EnergyLedger:
     """Energy flowing in and out since t = 0 [J per metre of depth], accumulated each step.
 
-    ``external_work`` is done on the discs by point loads, gravity and prescribed-velocity
-    discs; the losses are positive numbers.  With kinetic and strain energy this closes the
-    budget: KE + U_bond + U_contact + losses - external_work = initial energy.
+    ``external_work`` is done on the discs by point loads, gravity, prescribed-velocity
+    discs and moving walls; the losses are positive numbers (``friction`` includes that of
+    wall contacts).  With kinetic and strain energy this closes the budget:
+    KE + U_bond + U_contact + U_wall + losses - external_work = initial energy.
     """
 
     external_work: jnp.ndarray
@@ -77,6 +79,26 @@ class EnergyLedger:
     friction: jnp.ndarray
     dashpot: jnp.ndarray
     breakage: jnp.ndarray
+
+
+@pytree_dataclass
+class WallState:
+    """Flat walls (W of them, ``physics.bpm.wall_contact``): where they are, how they move,
+    what they carry.
+
+    ``offset`` (W, 2) the wall's displacement from its scene ``point`` [m] (``offset_lo``
+    its rounding residue, ``quanta_jax.core.compensated``); ``velocity``
+    (W, 2) [m/s] (prescribed; a lab procedure may stop a wall by setting it to 0);
+    ``force`` (W, 2) the reaction: the force the discs exert on the wall (a platen's load)
+    [N per metre of depth]; ``shear`` (N, W) the elastic shear displacement of each
+    disc-wall contact spring (the friction history; 0 while apart).
+    """
+
+    offset: jnp.ndarray
+    offset_lo: jnp.ndarray
+    velocity: jnp.ndarray
+    force: jnp.ndarray
+    shear: jnp.ndarray
 
 
 @pytree_dataclass
@@ -90,7 +112,8 @@ class DiscState:
     ``mass`` [kg]; ``inertia`` [kg m^2]; ``kind`` (:class:`DiscKind`); ``material`` index;
     ``force``/``torque`` the last evaluated totals (contacts, bonds, loads, damping; on fixed
     and prescribed discs these are the reactions), ``damping_force``/``damping_torque`` the
-    damping part of them (for exact energy accounting), ``t`` [s], ``step``.
+    damping part of them (for exact energy accounting), ``t`` [s], ``step``; ``walls``
+    the scene's flat walls (:class:`WallState`), None without the effect 'wall_contacts'.
     """
 
     r0: jnp.ndarray
@@ -114,6 +137,7 @@ class DiscState:
     energy: EnergyLedger
     t: jnp.ndarray
     step: jnp.ndarray
+    walls: Optional[WallState] = None
 
     @property
     def n(self) -> int:

@@ -8,12 +8,20 @@ import numpy as np
 
 from quanta_jax.compose.disc_step import (
     DiscModel,
+    WallModel,
     build_disc_step,
     carry_contact_history,
     energy_budget,
     evaluate_forces,
 )
-from quanta_jax.core.discs import BondState, ContactState, DiscKind, DiscState, EnergyLedger
+from quanta_jax.core.discs import (
+    BondState,
+    ContactState,
+    DiscKind,
+    DiscState,
+    EnergyLedger,
+    WallState,
+)
 from quanta_jax.core.neighbours import neighbour_list
 from quanta_jax.core.params import SolidParams
 from quanta_jax.core.precision import real_dtype
@@ -85,7 +93,29 @@ def initial_disc_state(scene: Scene, discs: dict, bonds: np.ndarray, dtype) -> D
         bonds=bond_state, contacts=ContactState(shear=jnp.zeros(0, dtype),
                                                 key=jnp.zeros(0, jnp.int32)),
         energy=EnergyLedger(zero, zero, zero, zero, zero),
-        t=zero, step=jnp.asarray(0, jnp.int32))
+        t=zero, step=jnp.asarray(0, jnp.int32), walls=initial_walls(scene, n, dtype))
+
+
+def initial_walls(scene: Scene, n: int, dtype):
+    """The :class:`WallState` of a scene with 'wall_contacts' (None without)."""
+    if "wall_contacts" not in scene.effects:
+        return None
+    w = len(scene.walls)
+    zeros = jnp.zeros((w, 2), dtype)
+    return WallState(offset=zeros, offset_lo=zeros, force=zeros,
+                     velocity=jnp.asarray(np.array([x.velocity for x in scene.walls], float),
+                                          dtype),
+                     shear=jnp.zeros((n, w), dtype))
+
+
+def wall_model(scene: Scene):
+    """Static wall geometry (unit normals) for the step, None without 'wall_contacts'."""
+    if "wall_contacts" not in scene.effects:
+        return None
+    normals = [np.asarray(x.normal, float) / np.hypot(*x.normal) for x in scene.walls]
+    return WallModel(point=tuple(tuple(map(float, x.point)) for x in scene.walls),
+                     normal=tuple(tuple(map(float, nv)) for nv in normals),
+                     material=tuple(scene.solid_index(x.material) for x in scene.walls))
 
 
 def disc_frame_fields(model: DiscModel, state, nbrs, params) -> dict:
@@ -105,6 +135,9 @@ def disc_frame_fields(model: DiscModel, state, nbrs, params) -> dict:
                 "bond_moment": ev.bond_loads[2],
                 "broken_tension": jnp.sum(b.broken_mode == 1),
                 "broken_shear": jnp.sum(b.broken_mode == 2)}
+    if state.walls is not None:
+        out |= {"wall_force": state.walls.force,
+                "wall_offset": state.walls.offset + state.walls.offset_lo}
     if nbrs is not None:
         out |= {"contact_i": nbrs.idx[0], "contact_j": nbrs.idx[1],
                 "contact_force": ev.contact_force}
@@ -136,7 +169,7 @@ def prepare_discs(scene: Scene) -> Simulation:
             shear=jnp.zeros(key.shape[0], dtype), key=key))
     model = DiscModel(domain=domain, dt=dt, effects=tuple(scene.effects),
                       thickness=float(scene.thickness), radius_rule=scene.bond_radius_rule,
-                      neighbours=nfns)
+                      neighbours=nfns, walls=wall_model(scene))
     init, step = build_disc_step(model)
     state = init(state, nbrs, params)
     # a disc crossing a fifth of its radius in one step has outrun any contact

@@ -87,7 +87,7 @@ class RunWriter:
     def node_fields(self, g) -> dict:
         """Per-particle datasets of a frame (first axis N): name -> trailing shape."""
         return {k: g[k].shape[1:] for k in g if k != "r" and g[k].shape[:1] == (self.n,)
-                and not k.startswith(("bond_", "contact_"))}
+                and not k.startswith(("bond_", "contact_", "wall_"))}
 
     def write_last_good(self, state):
         """Every array of the state pytree, so a run can be inspected or restarted."""

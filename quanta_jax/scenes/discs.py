@@ -12,6 +12,7 @@ from scipy.spatial import cKDTree
 from quanta_jax.compose.timestep import disc_time_step_limits
 from quanta_jax.physics.bpm.linear_contact import contact_stiffness
 from quanta_jax.physics.bpm.parallel_bond import bond_radii, parallel_bond_stiffness
+from quanta_jax.physics.bpm.wall_contact import wall_stiffness
 from quanta_jax.scenes.geometry import hex_packing, square_packing
 from quanta_jax.scenes.model import DiscGroup, Scene
 
@@ -108,7 +109,9 @@ def disc_masses(scene: Scene, discs: dict) -> tuple:
 
 def critical_time_step(scene: Scene, discs: dict, bonds: np.ndarray) -> dict:
     """The disc time-step limits (see ``compose.timestep.disc_time_step_limits``) from the
-    bond stiffnesses and, with contacts, the contacts a disc has or may get."""
+    bond stiffnesses and, with contacts, the contacts a disc has or may get; with walls,
+    every disc counts one contact with the stiffest wall (any disc may reach a moving
+    platen)."""
     r, mat_of = discs["radii"], discs["group"]
     solid = [scene.solids[scene.solid_index(scene.discs[g].material)] for g in mat_of]
     n = len(r)
@@ -133,6 +136,14 @@ def critical_time_step(scene: Scene, discs: dict, bonds: np.ndarray) -> dict:
             np.array([m.contact_stiffness_ratio for m in solid]), r, r, scene.thickness))
         k_tran += count * np.maximum(kn, ks)
         k_rot += count * ks * r**2
+    if "wall_contacts" in scene.effects and scene.walls:
+        mats = [scene.solids[scene.solid_index(w.material)] for w in scene.walls
+                if w.material in [m.name for m in scene.solids]]
+        if mats:
+            kn, ks = (max(x) for x in zip(*(wall_stiffness(
+                m.contact_modulus, m.contact_stiffness_ratio, scene.thickness) for m in mats)))
+            k_tran += max(kn, ks)
+            k_rot += ks * r**2
     for i, j, kt_, kr, ks in pairs:
         np.add.at(k_tran, i, kt_)
         np.add.at(k_tran, j, kt_)

@@ -159,6 +159,20 @@ class PointLoad:
 
 
 @dataclasses.dataclass(frozen=True)
+class Wall:
+    """A flat wall for discs (effect 'wall_contacts'; ``physics.bpm.wall_contact``): the
+    infinite line through ``point`` [m] with unit ``normal`` pointing toward the discs,
+    moving at ``velocity`` [m/s] throughout (a platen); its contacts use the linear law of
+    the solid ``material`` (k_n = 2 t E_c, k_s = k_n / kappa, friction mu)."""
+
+    name: str
+    point: tuple
+    normal: tuple
+    material: str
+    velocity: tuple = (0.0, 0.0)
+
+
+@dataclasses.dataclass(frozen=True)
 class Numerics:
     """Discretisation and run control.
 
@@ -205,6 +219,7 @@ class Scene:
     discs: tuple = ()
     bonding: Bonding = Bonding()
     loads: tuple = ()
+    walls: tuple = ()
     description: str = ""
     body_force: tuple = (0.0, 0.0)
     body_force_ramp: float = 0.0
@@ -268,7 +283,7 @@ class Scene:
 
 _NESTED = {"domain": SceneDomain, "numerics": Numerics, "bonding": Bonding}
 _LISTS = {"materials": Material, "groups": Group, "solids": Solid, "discs": DiscGroup,
-          "loads": PointLoad}
+          "loads": PointLoad, "walls": Wall}
 
 
 def _strip_none(x):

@@ -173,6 +173,70 @@ def _loads(scene, add, discs):
         add("load_ramp", f"must be >= 0 s, got {scene.load_ramp}.")
 
 
+def _walls(scene, add, solid_names):
+    """Fields of [[walls]]; True when the geometry can be used for the disc checks."""
+    fx = scene.effects
+    if scene.walls and "wall_contacts" not in fx:
+        add("effects", "the scene has [[walls]] but 'wall_contacts' is not in effects: add it, "
+            "or the walls are ignored.")
+    if "wall_contacts" in fx and not scene.walls:
+        add("walls", "effects lists 'wall_contacts' but there are no [[walls]]: add one "
+            "(name, point, normal, material) or drop the effect.")
+    names = [w.name for w in scene.walls]
+    if len(set(names)) != len(names):
+        add("walls", f"wall names must be unique, got {names}.")
+    ok = True
+    mats = {m.name: m for m in scene.solids}
+    for k, w in enumerate(scene.walls):
+        f = f"walls[{k}] ({w.name})"
+        if not _is_pair(w.point) or not all(map(math.isfinite, w.point)):
+            add(f"{f}.point", f"must be [x, y] in m, got {w.point!r}.")
+            ok = False
+        if not _is_pair(w.normal) or not all(map(math.isfinite, w.normal)):
+            add(f"{f}.normal", f"must be [nx, ny], got {w.normal!r}.")
+            ok = False
+        elif abs(math.hypot(*w.normal) - 1) > 1e-6:
+            add(f"{f}.normal", f"must be a unit vector pointing toward the discs, got "
+                f"{w.normal!r} (length {math.hypot(*w.normal):.6g}): divide it by its length.")
+            ok = False
+        if not _is_pair(w.velocity) or not all(map(math.isfinite, w.velocity)):
+            add(f"{f}.velocity", f"must be [vx, vy] in m/s, got {w.velocity!r}.")
+            ok = False
+        if w.material not in solid_names:
+            add(f"{f}.material", f"{w.material!r} is not a solid material."
+                f"{_did_you_mean(w.material, solid_names)} Solids: {', '.join(solid_names)}.")
+            ok = False
+        elif not mats[w.material].contact_modulus > 0:
+            add(f"{f}.material", f"solid {w.material!r} has contact_modulus = 0: a wall needs "
+                "its contact stiffness (k_n = 2 t E_c): set solids[].contact_modulus.")
+    return ok
+
+
+def _walls_and_discs(scene, add, discs, dt):
+    """Discs overlapping a wall at t = 0, and walls that move too far per step."""
+    free = np.array([scene.discs[g].kind == "free" for g in discs["group"]])
+    if not free.any():
+        return
+    pos, r = discs["positions"][free], discs["radii"][free]
+    r_min = float(r.min())
+    for k, w in enumerate(scene.walls):
+        f = f"walls[{k}] ({w.name})"
+        n = np.asarray(w.normal, float)
+        overlap = r - (pos - np.asarray(w.point, float)) @ n
+        deep = overlap > 0.5 * r
+        if deep.any():
+            p = pos[deep][0]
+            add(f"{f}.point", f"{int(deep.sum())} discs overlap the wall by more than half "
+                f"their radius at t = 0 (e.g. at ({p[0]:.4g}, {p[1]:.4g})): they would be "
+                "shot off; move the wall (point) back or the discs away from it.")
+        speed = math.hypot(*w.velocity)
+        if dt and speed * dt > MAX_PRESCRIBED_STEP * r_min:
+            add(f"{f}.velocity", f"a wall at {speed:.4g} m/s moves {speed * dt / r_min:.3g} "
+                f"radii per step (dt = {dt:.3g} s); the limit is {MAX_PRESCRIBED_STEP} radii "
+                f"of the smallest free disc: lower the speed below "
+                f"{MAX_PRESCRIBED_STEP * r_min / dt:.4g} m/s or lower numerics.dt.")
+
+
 def validate_solid(scene: Scene, add) -> None:
     """Add every problem of a disc scene to ``add(field, message)``."""
     num = scene.numerics
@@ -196,6 +260,7 @@ def validate_solid(scene: Scene, add) -> None:
     if not scene.bonding.gap >= 0:
         add("bonding.gap", f"must be >= 0 (fraction of the smaller radius), got "
             f"{scene.bonding.gap}.")
+    walls_ok = _walls(scene, add, solid_names)
     discs = scene_discs(scene) if _groups(scene, add, solid_names) else None
     _loads(scene, add, discs)
     if discs is None:
@@ -254,5 +319,7 @@ def validate_solid(scene: Scene, add) -> None:
                     f"limit is {MAX_PRESCRIBED_STEP} radii, beyond which discs it meets can "
                     f"tunnel through it: lower the speed below "
                     f"{MAX_PRESCRIBED_STEP * r_min / dt:.4g} m/s or lower numerics.dt.")
+    if walls_ok and scene.walls and "wall_contacts" in scene.effects:
+        _walls_and_discs(scene, add, discs, dt)
     if limits and not math.isfinite(min(limits.values())):
         add("numerics", "could not determine a stable time step.")
