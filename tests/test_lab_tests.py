@@ -1,8 +1,8 @@
 """Virtual laboratory tests (Lac du Bonnet micro-parameters): rate-insensitive modulus and a
 physical Poisson ratio on a bonded hex rectangle (a genesis rectangle this small, ~70 discs
 after floater removal, is a loose network: nu = 2.1 measured), a Brazilian test of a small
-genesis disc past its peak with a closed energy budget, and platens that never let a disc
-through."""
+genesis disc past its peak with a closed energy budget, and flat platens (walls) that never
+let a disc through at the fastest platen speed allowed."""
 import dataclasses
 
 import numpy as np
@@ -66,7 +66,9 @@ def test_no_disc_passes_a_platen_at_the_speed_limit(rectangle):
                                   Loading(platen_speed=v_max, max_strain=0.04),
                                   "fast", gauge_fraction=0.5)
     assert curve.platen_strain[-1] >= 0.04
-    assert curve.escaped.max() == 0
+    assert curve.escaped.max() == 0  # no disc centre beyond a platen's line
+    # the flat platens stay on the surface: deepest disc-wall overlap 0.094 R measured
+    assert curve.platen_overlap.max() < 0.2
 
 
 def test_faster_platens_are_refused(rectangle):

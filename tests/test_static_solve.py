@@ -37,7 +37,7 @@ def test_linear_response_of_a_stretched_bar_is_ea_over_l():
         constrained[left | right] = True
         moved = np.zeros((sim.state.n, 3))
         moved[right, 0] = 1e-7
-        _, df = jax.jit(lambda p: linear_response(sim, sim.state, None, p, constrained,
+        _, df, _ = jax.jit(lambda p: linear_response(sim, sim.state, None, p, constrained,
                                                   moved))(sim.params)
         reaction = -float(np.sum(np.asarray(df)[right, 0]))
         length, area = (NX - 1) * 2 * R, NY * 2 * R

@@ -76,15 +76,16 @@ def static_equilibrium(sim, params=None, tol: float = 1e-10, maxiter: int = 100_
     return x[:, :2], x[:, 2], {"relative_residual": residual}
 
 
-_ELASTIC_EFFECTS = ("parallel_bonds", "contact_bonds", "linear_contact")
+_ELASTIC_EFFECTS = ("parallel_bonds", "contact_bonds", "linear_contact", "wall_contacts")
 
 
-def incremental_forces(sim, state, nbrs, params, x):
-    """Bond and contact forces and torques (N, 3) at ``state`` displaced by ``x`` = (du_x,
-    du_y, dtheta) per disc.  Contacts take ``x`` as their step increment (v dt = x), so the
-    shear springs load incrementally from their stored state; loads and damping are off,
-    and no bond breaks (the bonds intact in ``state`` stay so: an elastic response whose
-    stiffness is homogeneous in the moduli)."""
+def incremental_forces(sim, state, nbrs, params, x, wall_x=None):
+    """Bond, contact and wall forces and torques (N, 3) at ``state`` displaced by ``x`` =
+    (du_x, du_y, dtheta) per disc, with the walls moved by ``wall_x`` (W, 2) (default 0);
+    and the walls' reactions (W, 2) (None without walls).  Contacts take ``x`` as their
+    step increment (v dt = x), so the shear springs load incrementally from their stored
+    state; loads and damping are off, and no bond breaks (the bonds intact in ``state``
+    stay so: an elastic response whose stiffness is homogeneous in the moduli)."""
     model = dataclasses.replace(sim.model, effects=tuple(
         e for e in sim.model.effects if e in _ELASTIC_EFFECTS))
     unbreakable = jnp.full_like(params.tensile_strength, jnp.inf)
@@ -92,21 +93,28 @@ def incremental_forces(sim, state, nbrs, params, x):
                             contact_bond_normal_strength=unbreakable,
                             contact_bond_shear_strength=unbreakable)
     s = state.replace(u=state.u + x[:, :2], theta=state.theta + x[:, 2])
+    if state.walls is not None:
+        wx = jnp.zeros_like(state.walls.offset) if wall_x is None else wall_x
+        s = s.replace(walls=state.walls.replace(offset=state.walls.offset + wx,
+                                                velocity=wx / model.dt))
     ev = evaluate_forces(model, s, nbrs, params, x[:, :2] / model.dt, x[:, 2] / model.dt)
-    return jnp.concatenate([ev.force, ev.torque[:, None]], 1)
+    reaction = None if ev.walls is None else ev.walls.force
+    return jnp.concatenate([ev.force, ev.torque[:, None]], 1), reaction
 
 
-def linear_response(sim, state, nbrs, params, constrained, x_constrained, tol: float = 1e-10,
-                    maxiter: int = 20_000):
+def linear_response(sim, state, nbrs, params, constrained, x_constrained, wall_moved=None,
+                    tol: float = 1e-10, maxiter: int = 20_000):
     """Small-increment static response of a loaded assembly about ``state``: solve
     K x = 0 on the unconstrained degrees of freedom with ``x = x_constrained`` where
-    ``constrained`` (N, 3) is True (platens moved, a disc pinned).  K = -dF/dx is applied as
+    ``constrained`` (N, 3) is True (platen discs moved, a disc pinned) and the walls moved
+    by ``wall_moved`` (W, 2) (default: held).  K = -dF/dx is applied as
     a Jacobian-vector product of :func:`incremental_forces`; it includes every contact
     touching at ``state`` (normal springs, shear springs unless they slide) and bonds.
     Solved by BiCGSTAB (K is not exactly symmetric with contact pre-stress) in scaled
     variables (rotations times radius); a ``lax.custom_linear_solve``, so gradients are
-    implicit and exact.  Returns ``(x, dF)`` with dF = -K x the force change on every disc
-    (on constrained discs: the change of their reaction)."""
+    implicit and exact.  Returns ``(x, dF, dR)`` with dF = -K x the force change on every
+    disc (on constrained discs: the change of their reaction) and dR that of the walls'
+    reactions (None without walls)."""
     dtype = state.u.dtype
     fixed = jnp.asarray(constrained, dtype)
     free = 1.0 - fixed
@@ -114,16 +122,24 @@ def linear_response(sim, state, nbrs, params, constrained, x_constrained, tol: f
                        1.0 / state.radius], 1)
     zero = jnp.zeros((state.n, 3), dtype)
 
+    walls = state.walls
+    w_zero = None if walls is None else jnp.zeros_like(walls.offset)
+    w_move = w_zero if wall_moved is None or walls is None else jnp.asarray(wall_moved, dtype)
+
+    def response(v, wv):  # (-K v, reaction change) for disc and wall increments
+        return jax.jvp(lambda x, w: incremental_forces(sim, state, nbrs, params, x, w),
+                       (zero, w_zero), (v, wv))[1]
+
     def stiffness(v):
-        return -jax.jvp(lambda x: incremental_forces(sim, state, nbrs, params, x), (zero,),
-                        (v,))[1]
+        return -response(v, w_zero)[0]
 
     x_c = fixed * jnp.asarray(x_constrained, dtype)
-    rhs = -free * stiffness(x_c) * scale
+    rhs = free * response(x_c, w_move)[0] * scale
 
     def operator(y):
         return free * stiffness(free * y * scale) * scale + fixed * y
 
     y, _ = jax.scipy.sparse.linalg.bicgstab(operator, rhs, tol=tol, maxiter=maxiter)
     x = free * y * scale + x_c
-    return x, -stiffness(x)
+    df, dr = response(x, w_move)
+    return x, df, dr

@@ -1,13 +1,14 @@
 """Virtual laboratory tests on bonded-disc specimens (Potyondy & Cundall 2004, sec. 3.2-3.3).
 
-Both tests squeeze a specimen between two platens: rows of touching prescribed discs
-(radius = the specimen's smallest) above and below it, moving toward each other at
-``platen_speed`` each.  The specimen is parallel-bonded at t = 0 (touching discs, gap <=
-1e-6 R), not to the platens; platens push through the linear contact of a ``platen``
-solid (the specimen's E_c, k_n/k_s; friction ``platen_friction``, default 0: smooth
-platens).  Platen discs come first in the disc order, so a platen-specimen contact uses the
-platen solid.  Loading is quasi-static with local damping alpha = 0.7 (P&C eq. 3), as in
-P&C's tests; the rate independence is measured (``validation.compression``).
+Both tests squeeze a specimen between two platens: flat walls (``physics.bpm.wall_contact``)
+touching its lowest and highest discs, moving toward each other at ``platen_speed`` each.
+The specimen is parallel-bonded at t = 0 (touching discs, gap <= 1e-6 R); the platens push
+through the linear wall contact of a ``platen`` solid (the specimen's E_c and k_n/k_s, so
+k_n = 2 t E_c as PFC's ball-facet contact; friction ``platen_friction``, default 0: smooth
+platens).  Loading is quasi-static with local damping alpha = 0.7 (P&C eq. 3), as in P&C's
+tests; the rate independence is measured (``validation.compression``).  (Rows of prescribed
+discs as platens are bumpy: they crushed the specimen's ends, so the UCS did not converge
+with resolution; docs/validation.md.)
 
 Uniaxial compression (rectangle W x H, P&C sec. 3.2):
   axial stress sigma_a = F / (W t), F = (F_top - F_bottom) / 2 the mean platen reaction,
@@ -24,7 +25,8 @@ ISRM), F the mean platen reaction.
 A test stops once bonds have broken and the load is below ``post_peak`` times its peak at
 a platen strain 1.2 times that of the peak, or at ``max_strain``.  Platens faster than
 ``MAX_PLATEN_ADVANCE`` R_min per time step are refused: a platen that outruns the contact
-response can push discs through its row.
+response overloads the discs it meets (a flat wall cannot be passed, but the overlap and
+the local crushing grow with the speed).
 """
 from __future__ import annotations
 
@@ -37,7 +39,15 @@ import numpy as np
 
 from quanta_jax.driver.simulation import prepare
 from quanta_jax.lab.chunks import advance, make_chunk
-from quanta_jax.scenes.model import Bonding, DiscGroup, Numerics, Scene, SceneDomain, Solid
+from quanta_jax.scenes.model import (
+    Bonding,
+    DiscGroup,
+    Numerics,
+    Scene,
+    SceneDomain,
+    Solid,
+    Wall,
+)
 
 MAX_PLATEN_ADVANCE = 0.005  # platen travel per step, in units of the smallest disc radius
 
@@ -74,7 +84,8 @@ class LabCurve:
     broken_shear: np.ndarray
     energy_residual: np.ndarray  # budget total - its initial value [J/m]
     external_work: np.ndarray  # [J/m]
-    escaped: np.ndarray  # specimen discs whose centre lies beyond a platen's centre line
+    escaped: np.ndarray  # discs whose centre lies beyond a platen's line
+    platen_overlap: np.ndarray  # deepest disc-platen overlap / that disc's radius
 
 
 @dataclasses.dataclass
@@ -101,39 +112,38 @@ class BrazilianResult:
     info: dict
 
 
-def platen_rows(x0: float, x1: float, y: float, radius: float) -> np.ndarray:
-    """Centres of touching discs of ``radius`` along y from x0 to x1."""
-    n = int(math.ceil((x1 - x0) / (2 * radius))) + 1
-    return np.stack([x0 + 2 * radius * np.arange(n), np.full(n, y)], 1)
+BOTTOM, TOP = 0, 1  # wall order of platen_scene
 
 
 def platen_scene(positions, radii, solid: Solid, loading: Loading, name: str) -> Scene:
-    """The specimen between two platens closing at ``loading.platen_speed`` each."""
-    r_p = float(radii.min())
+    """The specimen between two flat platens (walls ``BOTTOM``, ``TOP``) touching its
+    lowest and highest discs at t = 0 and closing at ``loading.platen_speed`` each."""
     lo = positions.min(0) - radii.max()
     hi = positions.max(0) + radii.max()
     width = hi[0] - lo[0]
-    bottom = float((positions[:, 1] - radii).min()) - r_p
-    top = float((positions[:, 1] + radii).max()) + r_p
-    margin = 0.25 * width
-    rows = [platen_rows(lo[0] - margin, hi[0] + margin, y, r_p) for y in (bottom, top)]
+    bottom = float((positions[:, 1] - radii).min())
+    top = float((positions[:, 1] + radii).max())
+    x_mid = float(0.5 * (lo[0] + hi[0]))
     v = loading.platen_speed
     platen = dataclasses.replace(solid, name="platen", friction=loading.platen_friction,
                                  tensile_strength=math.inf, shear_strength=math.inf)
-    pad = 3 * r_p + 0.5 * width
+    pad = 3 * float(radii.max()) + 0.75 * width
     return Scene(
-        name=name, effects=("parallel_bonds", "linear_contact", "local_damping"),
-        domain=SceneDomain((lo[0] - margin - pad, bottom - pad), (hi[0] + margin + pad,
-                                                                  top + pad)),
+        name=name,
+        effects=("parallel_bonds", "linear_contact", "wall_contacts", "local_damping"),
+        domain=SceneDomain((lo[0] - pad, bottom - pad), (hi[0] + pad, top + pad)),
         solids=(solid, platen),
-        discs=(DiscGroup("platen_bottom", "platen", kind="prescribed", positions=rows[0],
-                         radii=np.full(len(rows[0]), r_p), velocity=(0.0, v)),
-               DiscGroup("platen_top", "platen", kind="prescribed", positions=rows[1],
-                         radii=np.full(len(rows[1]), r_p), velocity=(0.0, -v)),
-               DiscGroup("specimen", solid.name, positions=positions, radii=radii)),
+        discs=(DiscGroup("specimen", solid.name, positions=positions, radii=radii),),
+        walls=(Wall("platen_bottom", (x_mid, bottom), (0.0, 1.0), "platen", (0.0, v)),
+               Wall("platen_top", (x_mid, top), (0.0, -1.0), "platen", (0.0, -v))),
         bonding=Bonding(groups=("specimen",)), local_damping=loading.local_damping,
         bond_radius_rule=loading.radius_rule, seed=loading.seed,
         numerics=Numerics(t_end=1e-3, output_times=(1e-3,), precision=loading.precision))
+
+
+def platen_load(walls):
+    """Mean platen reaction (compression positive) from the walls' reactions."""
+    return 0.5 * (walls.force[TOP, 1] - walls.force[BOTTOM, 1])
 
 
 def max_platen_speed(sim) -> float:
@@ -148,7 +158,7 @@ def _prepare(scene: Scene, loading: Loading):
         raise ValueError(
             f"platen_speed = {loading.platen_speed:g} m/s exceeds the limit {v_max:.4g} m/s "
             f"(a platen may advance at most {MAX_PLATEN_ADVANCE:g} R_min per time step "
-            f"dt = {sim.dt:.3g} s, or it can push discs through its row): lower "
+            f"dt = {sim.dt:.3g} s, or it overloads the discs it meets): lower "
             "Loading.platen_speed")
     if not 0 < loading.platen_speed:
         raise ValueError(f"platen_speed must be > 0 m/s, got {loading.platen_speed}")
@@ -157,13 +167,11 @@ def _prepare(scene: Scene, loading: Loading):
 
 def _observer(sim, specimen_height: float, gauge_half_height: float):
     """observe(state, nbrs, params) for the records: loads, gauge strains, cracks, energy,
-    escapes.  Gauge: specimen discs with |y0 - y_mid| < gauge_half_height."""
+    escapes, deepest platen overlap.  Gauge: discs with |y0 - y_mid| < gauge_half_height."""
     s0 = sim.state
-    group = np.asarray(_groups(sim))
     r0 = np.asarray(s0.r0)
-    spec = group == 2
-    y_mid = 0.5 * (r0[spec, 1].min() + r0[spec, 1].max())
-    gauge = spec & (np.abs(r0[:, 1] - y_mid) < gauge_half_height)
+    y_mid = 0.5 * (r0[:, 1].min() + r0[:, 1].max())
+    gauge = np.abs(r0[:, 1] - y_mid) < gauge_half_height
     w = jnp.asarray(gauge, s0.u.dtype)
     x0 = jnp.asarray(r0)
 
@@ -172,33 +180,25 @@ def _observer(sim, specimen_height: float, gauge_half_height: float):
         um = jnp.sum(w * u) / jnp.sum(w)
         return jnp.sum(w * (x - xm) * (u - um)) / jnp.sum(w * (x - xm) ** 2)
 
-    top, bottom = jnp.asarray(group == 1), jnp.asarray(group == 0)
-    is_spec = jnp.asarray(spec)
-    y_top0 = float(r0[group == 1, 1].mean())
-    y_bot0 = float(r0[group == 0, 1].mean())
-    v = float(np.asarray(s0.v)[group == 1, 1].mean())
+    y_top0, y_bot0 = (p[1] for p in (sim.model.walls.point[TOP], sim.model.walls.point[BOTTOM]))
 
     def observe(s, nbrs, p):
-        f_top = jnp.sum(jnp.where(top, s.force[:, 1], 0.0))
-        f_bot = jnp.sum(jnp.where(bottom, s.force[:, 1], 0.0))
         b = sim.budget(s, nbrs, p)
-        y = s.r[:, 1]
-        escaped = jnp.sum(is_spec & ((y > y_top0 + v * s.t) | (y < y_bot0 - v * s.t)))
-        return {"t": s.t, "load": 0.5 * (f_top - f_bot),
+        off = s.walls.offset + s.walls.offset_lo
+        # signed distance of each disc centre inside each platen (< 0: beyond its line)
+        d_top = (y_top0 - s.r0[:, 1]) + (off[TOP, 1] - s.u[:, 1])
+        d_bot = (s.r0[:, 1] - y_bot0) + (s.u[:, 1] - off[BOTTOM, 1])
+        inside = jnp.minimum(d_top, d_bot)
+        return {"t": s.t, "load": platen_load(s.walls),
                 "gauge_axial": -slope(x0[:, 1], s.u[:, 1]),
                 "gauge_lateral": slope(x0[:, 0], s.u[:, 0]),
                 "broken_tension": jnp.sum(s.bonds.broken_mode == 1),
                 "broken_shear": jnp.sum(s.bonds.broken_mode == 2),
                 "energy_total": b["total"], "external_work": b["external_work"],
-                "escaped": escaped}
+                "escaped": jnp.sum(inside < 0),
+                "platen_overlap": jnp.max((s.radius - inside) / s.radius)}
 
     return observe
-
-
-def _groups(sim):
-    """Group index of each disc (0 bottom platen, 1 top platen, 2 specimen)."""
-    sizes = [len(g.positions) if g.positions is not None else 0 for g in sim.scene.discs]
-    return np.repeat(np.arange(len(sizes)), sizes)
 
 
 def load_specimen_test(positions, radii, solid: Solid, loading: Loading, name: str,
@@ -242,9 +242,9 @@ def load_specimen_test(positions, radii, solid: Solid, loading: Loading, name: s
         gauge_axial=rec["gauge_axial"], gauge_lateral=rec["gauge_lateral"],
         broken_tension=rec["broken_tension"], broken_shear=rec["broken_shear"],
         energy_residual=rec["energy_total"] - rec["energy_total"][0],
-        external_work=rec["external_work"], escaped=rec["escaped"])
-    info = {"n_discs": int((_groups(sim) == 2).sum()), "n_bonds": int(sim.state.bonds.count),
-            "n_platen_discs": int((_groups(sim) < 2).sum()), "dt": sim.dt,
+        external_work=rec["external_work"], escaped=rec["escaped"],
+        platen_overlap=rec["platen_overlap"])
+    info = {"n_discs": int(sim.state.n), "n_bonds": int(sim.state.bonds.count), "dt": sim.dt,
             "steps": int(state.step), "wall_time_s": time.perf_counter() - t0,
             "precision": loading.precision, "platen_speed": loading.platen_speed,
             "max_platen_speed": max_platen_speed(sim), "width": width, "height": height,

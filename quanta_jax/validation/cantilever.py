@@ -152,7 +152,7 @@ def polydisperse_cantilever(seed: int = 1) -> dict:
         moved = np.zeros((s.n, 3))
         delta = 1e-7
         moved[at_tip, 0] = delta
-        _, df = jax.jit(lambda p: linear_response(sim, s, None, p, constrained, moved))(
+        _, df, _ = jax.jit(lambda p: linear_response(sim, s, None, p, constrained, moved))(
             sim.params)
         pull = -float(np.sum(np.asarray(df)[at_tip, 0]))
         e_packing = pull * span / (HEIGHT * scene.thickness * delta)
