@@ -10,7 +10,6 @@ from quanta_jax.lab.genesis import (
     genesis,
     regular_specimen,
     vessel_box,
-    vessel_discs,
     write_specimen,
 )
 from quanta_jax.scenes.discs import read_specimen
@@ -35,26 +34,29 @@ def test_isotropic_stress_and_porosity(specimen):
     assert abs(m["mean_stress"] + SPEC.isotropic_stress) <= (
         SPEC.stress_tolerance * SPEC.isotropic_stress)
     # Not asserted: that the packing jams near the 2D random-close-packing porosity 0.16.
-    # In this 150-disc vessel it jams at 0.203 (0.16 + 0.043) and floater removal leaves
-    # 60 discs: a known gap of the genesis (see docs/validation.md), not a tolerance to widen.
+    # In this 150-disc vessel (flat walls) it jams at 0.201 (0.16 + 0.041) and floater
+    # removal leaves 69 discs (porosity 0.264): a known gap of the genesis (see
+    # docs/validation.md), not a tolerance to widen.
     assert m["porosity"] == pytest.approx(
         1 - np.sum(np.pi * specimen.radii**2) / (SPEC.width * SPEC.height))
 
 
 def test_no_floaters_and_radii_in_bounds(specimen):
     lo, hi = vessel_box(SPEC)
-    wall = vessel_discs(lo, hi, SPEC.r_min)
-    pos = np.concatenate([specimen.positions, wall])
-    rad = np.concatenate([specimen.radii, np.full(len(wall), SPEC.r_min)])
-    assert contact_counts(pos, rad, specimen.n).min() >= 3
+    assert contact_counts(specimen.positions, specimen.radii, lo, hi).min() >= 3
     nominal = specimen.radii / specimen.meta["radius_scale"]
     assert nominal.min() >= SPEC.r_min * (1 - 1e-12)
     assert nominal.max() <= SPEC.r_max * (1 + 1e-12)
-    # every disc inside the vessel, up to the dips between its wall discs (radius r_w =
-    # r_min): a grain of radius >= r_w reaches at most (2 - sqrt 3) r_w past the wall line
-    dip = (2 - np.sqrt(3)) * SPEC.r_min * (1 + 1e-6)
-    assert np.all(specimen.positions - specimen.radii[:, None] >= -dip)
-    assert np.all(specimen.positions + specimen.radii[:, None] <= np.array(hi) + dip)
+    # every disc inside the flat-walled vessel, up to its wall overlap at 0.1 MPa (measured
+    # <= 4e-9 m; allowed: 2e-5 r_min = 1e-8 m)
+    tol = 2e-5 * SPEC.r_min
+    assert np.all(specimen.positions - specimen.radii[:, None] >= np.array(lo) - tol)
+    assert np.all(specimen.positions + specimen.radii[:, None] <= np.array(hi) + tol)
+    # flat ends: the discs touching the bottom and top walls span the width (a flat platen
+    # meets many of them, not a few protruding ones)
+    for y, side in ((lo[1], -1), (hi[1], 1)):
+        edge = np.abs(specimen.positions[:, 1] + side * specimen.radii - y) <= tol
+        assert edge.sum() >= 4
 
 
 def test_write_read_roundtrip(specimen, tmp_path):

@@ -6,15 +6,17 @@ The multi-level dynamic technique of Potyondy & Cundall 2004 (Int. J. Rock Mech.
 1. Compact initial assembly.  N discs with nominal radii uniform in [R_min, R_max], N chosen
    so that at full size they cover (1 - n) of the vessel (n the target porosity); the radius
    scale s0 is set so that sum(pi (s0 R_i)^2) = (1 - n) A exactly.  The discs are placed at
-   random, without overlap, at half size inside a vessel (a rigid frame of fixed discs whose
-   surfaces line the box), then grown smoothly to full size and allowed to rearrange.
+   random, without overlap, at half size inside a vessel (four fixed flat walls lining the
+   box, ``physics.bpm.wall_contact``, as P&C's PFC walls), then grown smoothly to full size
+   and allowed to rearrange.  (A vessel of fixed discs, used before, left bumpy specimen
+   ends that flat platens met at a few discs only, which crushed there.)
 2. Isotropic stress.  All radii are scaled by one factor s until the mean stress of the
    assembly, sigma_0 = tr(sigma) / 2 with sigma = (1/A) sum_c (x_c - x_i) (x) f_c (P&C
    eq. 15, summed over the discs' contacts), is within ``stress_tolerance`` of
    -``isotropic_stress`` (compression; P&C use 0.1 MPa, about 0.05 % of the UCS, so the
    locked-in stress hardly matters).  s is found by bracketing and secant steps on
    sigma_0(s), each followed by re-equilibration.
-3. Floater elimination.  A disc with fewer than 3 contacts (vessel contacts count) is a
+3. Floater elimination.  A disc with fewer than 3 contacts (wall contacts count) is a
    floater.  Optionally (``floater_rounds`` > 0) its nominal radius is first grown to close
    the gap to its third-nearest neighbour (never above R_max), the assembly re-equilibrated
    and step 2 repeated; measured on a 450-disc rectangle this left as many floaters (32
@@ -32,7 +34,10 @@ local damping alpha = 0.7 (P&C eq. 3); masses stay at their final-size values th
 (density scaling: the procedure is quasi-static, only the end state matters).  float64:
 at 0.1 MPa an overlap is ~1e-9 m, below the float32 spacing of absolute positions.
 Equilibrium is declared when the mean unbalanced force on the discs is below
-``equilibrium_ratio`` times the mean contact force (the PFC criterion).
+``equilibrium_ratio`` times the mean contact force (the PFC criterion); the stress servo
+also ends after ``_Genesis.hold_chunks`` chunks in a row on the target stress at a held
+radius scale (a frictionless packing in a flat frictionless vessel creeps near jamming), and
+the ratio reached is recorded (``meta['unbalanced_ratio']``).
 
 Reproducible from ``seed`` (numpy generator for radii and placement; the dynamics are
 deterministic).
@@ -57,10 +62,11 @@ from quanta_jax.driver.disc_simulation import prepare_discs
 from quanta_jax.lab.chunks import advance, make_chunk
 from quanta_jax.scenes.discs import read_specimen, touching_pairs
 from quanta_jax.scenes.geometry import hex_packing, square_packing
-from quanta_jax.scenes.model import DiscGroup, Numerics, Scene, SceneDomain, Solid
+from quanta_jax.scenes.model import DiscGroup, Numerics, Scene, SceneDomain, Solid, Wall
 
 SHAPES = ("rectangle", "disc")
 CONTACT_GAP = 1e-6  # contact = gap <= CONTACT_GAP * min radius, the bonding rule's default
+VESSEL = "flat walls"  # part of the cache key: specimens made in another vessel differ
 
 
 @dataclasses.dataclass(frozen=True)
@@ -159,28 +165,33 @@ def random_placement(radii, lo, hi, rng, tries: int = 400) -> np.ndarray:
     return pos
 
 
-def vessel_discs(lo, hi, radius) -> np.ndarray:
-    """Centres of touching fixed discs (2 radius apart) whose surfaces line the box."""
+def vessel_walls(lo, hi) -> tuple:
+    """The four fixed flat walls lining the box [lo, hi] (points, inward normals)."""
     (x0, y0), (x1, y1) = lo, hi
-    xs = np.arange(x0 - radius, x1 + radius + 1e-12 * (x1 - x0), 2 * radius)
-    ys = np.arange(y0 + radius, y1 + radius, 2 * radius)
-    rows = [np.stack([xs, np.full_like(xs, y0 - radius)], 1),
-            np.stack([xs, np.full_like(xs, y1 + radius)], 1),
-            np.stack([np.full_like(ys, x0 - radius), ys], 1),
-            np.stack([np.full_like(ys, x1 + radius), ys], 1)]
-    return np.concatenate(rows)
+    xm, ym = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    return (("bottom", (xm, y0), (0.0, 1.0)), ("top", (xm, y1), (0.0, -1.0)),
+            ("left", (x0, ym), (1.0, 0.0)), ("right", (x1, ym), (-1.0, 0.0)))
 
 
-def contact_counts(positions, radii, n_grains: int) -> np.ndarray:
-    """Contacts of each of the first ``n_grains`` discs (all discs count as partners)."""
+def wall_gaps(positions, radii, lo, hi) -> np.ndarray:
+    """(n, 4) gap of each disc to each vessel wall (negative: overlap)."""
+    return np.stack([(positions - np.asarray(p)) @ np.asarray(nv) - radii
+                     for _, p, nv in vessel_walls(lo, hi)], 1)
+
+
+def contact_counts(positions, radii, lo=None, hi=None) -> np.ndarray:
+    """Contacts of each disc with the others and, given the box [lo, hi], with its walls."""
     pairs = touching_pairs(positions, radii, CONTACT_GAP)
     count = np.bincount(pairs.ravel(), minlength=len(radii)) if len(pairs) else np.zeros(
         len(radii), int)
-    return count[:n_grains]
+    if lo is not None:
+        count = count + np.sum(wall_gaps(positions, radii, lo, hi)
+                               <= CONTACT_GAP * radii[:, None], 1)
+    return count
 
 
-def _genesis_sim(spec, positions, radii, wall, wall_radius, dt):
-    """A prepared disc simulation of the grains (first) and the vessel.  ``radii`` are the
+def _genesis_sim(spec, positions, radii, dt):
+    """A prepared disc simulation of the grains in the walled vessel.  ``radii`` are the
     largest the grains will reach: they set the contact neighbour cutoff."""
     lo, hi = vessel_box(spec)
     margin = 4 * spec.r_max
@@ -189,10 +200,9 @@ def _genesis_sim(spec, positions, radii, wall, wall_radius, dt):
     scene = Scene(
         name="genesis", domain=SceneDomain((lo[0] - margin, lo[1] - margin),
                                            (hi[0] + margin, hi[1] + margin)),
-        effects=("linear_contact", "local_damping"), solids=(solid,),
-        discs=(DiscGroup("grains", "genesis", positions=positions, radii=radii),
-               DiscGroup("vessel", "genesis", kind="fixed", positions=wall,
-                         radii=np.full(len(wall), wall_radius))),
+        effects=("linear_contact", "wall_contacts", "local_damping"), solids=(solid,),
+        discs=(DiscGroup("grains", "genesis", positions=positions, radii=radii),),
+        walls=tuple(Wall(name, p, nv, "genesis") for name, p, nv in vessel_walls(lo, hi)),
         local_damping=spec.local_damping,
         numerics=Numerics(t_end=dt, output_times=(dt,), dt=dt, precision="float64",
                           capacity_multiplier=1.5))
@@ -205,28 +215,30 @@ class _Genesis:
     stress measured between chunks."""
 
     chunk_steps = 400
+    hold_chunks = 3  # chunks on the target stress, held, that end the servo unsettled
     max_scale = 1.03  # relative to the porosity scale s0: sets the neighbour cutoff
 
-    def __init__(self, spec, r_hat, scale0, positions, wall, wall_radius, log=None):
+    def __init__(self, spec, r_hat, scale0, positions, log=None):
         self.spec, self.n, self.log = spec, len(r_hat), log
         self.r_hat = r_hat.copy()
-        self.wall_radius = np.full(len(wall), wall_radius)
         self.scale_limit = self.max_scale * scale0
         # masses stay those of the porosity-scale radii (density scaling, see module doc);
-        # dt: the smallest grain against 8 equal-disc contacts (frictionless: no rotation)
+        # dt: the smallest grain against 8 equal-disc contacts (frictionless: no rotation;
+        # a wall contact, 2 E_c, counts as two)
         mass = spec.density * math.pi * (scale0 * r_hat) ** 2
         dt = 0.8 * math.sqrt(mass.min() / (8.0 * spec.contact_modulus))
         sim = _genesis_sim(spec, positions, np.full(len(r_hat), self.scale_limit * spec.r_max),
-                           wall, wall_radius, dt)
+                           dt)
         n = self.n
         dtype = sim.state.u.dtype
-        full_mass = jnp.asarray(np.concatenate([mass, np.ones(len(wall))]), dtype)
+        full_mass = jnp.asarray(mass, dtype)
         sim.state = sim.state.replace(mass=full_mass, inertia=0.5 * full_mass * jnp.asarray(
-            np.concatenate([scale0 * r_hat, self.wall_radius]), dtype) ** 2)
+            scale0 * r_hat, dtype) ** 2)
         self.sim = sim
-        (x0, y0), (x1, y1) = vessel_box(spec)
+        self.lo, self.hi = vessel_box(spec)
+        (x0, y0), (x1, y1) = self.lo, self.hi
         self.area = (x1 - x0) * (y1 - y0)
-        undamped = dataclasses.replace(sim.model, effects=("linear_contact",))
+        undamped = dataclasses.replace(sim.model, effects=("linear_contact", "wall_contacts"))
 
         def observe(s, nbrs, p):
             ev = evaluate_forces(undamped, s, nbrs, p, s.v, s.omega, with_stress=True)
@@ -249,7 +261,7 @@ class _Genesis:
         self.steps = 0
 
     def radii(self, scale):
-        return np.concatenate([scale * self.r_hat, self.wall_radius])
+        return scale * self.r_hat
 
     def ramp_to(self, r_from, r_to):
         dtype = self.state.u.dtype
@@ -276,13 +288,16 @@ class _Genesis:
     def affine_slope(self, scale):
         """d sigma_0 / d s if every contact deformed affinely: a uniform radius change ds
         closes each contact by (R_i + R_j) ds / s, so d sigma_0 / d s = -sum_c K_n L_c^2 /
-        (2 A s), L_c = R_i + R_j.  The packing relaxes (is softer), so a Newton step with
+        (2 A s), L_c = R_i + R_j (a wall contact: K_n = 2 E_c, L_c^2 -> R_i^2).  The packing
+        relaxes (is softer), so a Newton step with
         it undershoots, which keeps the assembly jammed while stress is released."""
         r = self.radii(scale)
         pairs = touching_pairs(self.positions(), r, CONTACT_GAP)
-        i, j = pairs[pairs[:, 0] < self.n].T
+        i, j = pairs.T
         kn = 2 * np.minimum(r[i], r[j]) / (r[i] + r[j]) * self.spec.contact_modulus
-        return -np.sum(kn * (r[i] + r[j]) ** 2) / (2 * self.area * scale)
+        on_wall = wall_gaps(self.positions(), r, self.lo, self.hi) <= CONTACT_GAP * r[:, None]
+        k_wall = 2 * self.spec.contact_modulus * np.sum(on_wall * r[:, None] ** 2)
+        return -(np.sum(kn * (r[i] + r[j]) ** 2) + k_wall) / (2 * self.area * scale)
 
     def match_stress(self, scale, max_chunks=120):
         """Servo the radius scale s until the mean stress stays within tolerance of
@@ -292,24 +307,35 @@ class _Genesis:
         corrected after every chunk (like PFC's servo-controlled walls) by a Newton step
         with the affine slope, which overestimates the stiffness, times a gain that, once
         the stress is within 3x the target, doubles (to 64) while the error does not halve
-        and halves after an overshoot.  Steps are
+        and halves after an overshoot; on target, s is held (``hold_chunks`` on target in
+        a row also end it, see below).  Steps are
         at most 1e-3 s down and 2e-4 s up (an unjammed packing has few contacts, hence a
         small slope; unlimited release steps left 100 of 450 discs as rattlers, porosity
         0.35; 2e-4 s down needs over 100 chunks to release a small vessel from 0.9 GPa)."""
         target, tol = -self.spec.isotropic_stress, self.spec.stress_tolerance
         sigma, ratio = self.settle(self.radii(scale))
-        hits, gain, last_error = 0, 1.0, None
+        hits, held, gain, last_error = 0, 0, 1.0, None
         for k in range(max_chunks):
             error = sigma - target
             # in equilibrium only: a rattling, unjammed packing has a kinetic "pressure"
             # too (measured: unbalanced-force ratio 0.15, porosity 0.35)
             settled = ratio <= self.spec.equilibrium_ratio
-            hits = hits + 1 if abs(error) <= tol * abs(target) and settled else 0
-            if self.log and k % 10 == 0:
+            on_target = abs(error) <= tol * abs(target)
+            hits = hits + 1 if on_target and settled else 0
+            held = held + 1 if on_target else 0
+            if self.log and k % 5 == 0:
                 self.log(f"  genesis: scale {scale:.9f}, mean stress {sigma:.5g} Pa, "
-                         f"{self.steps} steps")
-            if hits == 2:
+                         f"unbalanced-force ratio {ratio:.3g}, {self.steps} steps")
+            self.ratio = ratio
+            if hits == 2 or held == self.hold_chunks:
                 return scale, sigma
+            if on_target:
+                # on target but still rearranging: hold s.  A frictionless packing in a
+                # flat frictionless vessel creeps near jamming (978 discs: ratio ~0.02 for
+                # 120 chunks, the stress within tolerance), so hold_chunks chunks on target
+                # in a row also end the servo; the ratio reached goes into the meta.
+                sigma, ratio = self.ramp_to(self.radii(scale), self.radii(scale))
+                continue
             if last_error is not None and abs(sigma) < 3 * abs(target):
                 # the packing softens toward jamming: raise the gain while the error keeps
                 # its sign without halving, lower it after an overshoot
@@ -338,27 +364,28 @@ class _Genesis:
         """Nominal radius of each floater grown to reach its third-nearest neighbour (at
         most r_max); returns the number of floaters found."""
         pos, r = self.positions(), self.radii(scale)
-        floaters = np.nonzero(contact_counts(pos, r, self.n) < 3)[0]
+        floaters = np.nonzero(contact_counts(pos, r, self.lo, self.hi) < 3)[0]
+        to_walls = wall_gaps(pos, r, self.lo, self.hi)
         for i in floaters:
             gaps = np.linalg.norm(pos - pos[i], axis=1) - r - r[i]
             gaps[i] = np.inf
+            gaps = np.concatenate([gaps, to_walls[i]])
             third = np.sort(gaps)[2]
             grown = (r[i] + max(third, 0.0) * (1 + 1e-4)) / scale
             self.r_hat[i] = min(grown, self.spec.r_max)
         return len(floaters)
 
 
-def without_floaters(positions, radii, n_grains: int) -> np.ndarray:
-    """Mask of the first ``n_grains`` discs to keep: floaters (< 3 contacts, the other
-    discs counting as partners) dropped repeatedly, since a removal can leave a neighbour
-    with < 3 contacts."""
+def without_floaters(positions, radii, lo, hi) -> np.ndarray:
+    """Mask of the discs to keep: floaters (< 3 contacts, the walls of the box [lo, hi]
+    counting as partners) dropped repeatedly, since a removal can leave a neighbour with
+    < 3 contacts."""
     keep = np.ones(len(radii), bool)
     while True:
-        count = contact_counts(positions[keep], radii[keep], keep[:n_grains].sum())
-        floaters = count < 3
+        floaters = contact_counts(positions[keep], radii[keep], lo, hi) < 3
         if not floaters.any():
-            return keep[:n_grains]
-        keep[np.nonzero(keep[:n_grains])[0][floaters]] = False
+            return keep
+        keep[np.nonzero(keep)[0][floaters]] = False
 
 
 def genesis(spec: GenesisSpec, log=None) -> Specimen:
@@ -371,9 +398,7 @@ def genesis(spec: GenesisSpec, log=None) -> Specimen:
     area = (hi[0] - lo[0]) * (hi[1] - lo[1])
     scale0 = math.sqrt((1 - spec.porosity) * area / np.sum(math.pi * r_hat**2))
     start = random_placement(0.5 * scale0 * r_hat, lo, hi, rng)
-    wall_radius = spec.r_min
-    wall = vessel_discs(lo, hi, wall_radius)
-    g = _Genesis(spec, r_hat, scale0, start, wall, wall_radius, log)
+    g = _Genesis(spec, r_hat, scale0, start, log)
     g.state = g.sim.init(g.state.replace(radius=jnp.asarray(g.radii(0.5 * scale0),
                                                              g.state.u.dtype)), g.nbrs,
                          g.sim.params)
@@ -389,19 +414,17 @@ def genesis(spec: GenesisSpec, log=None) -> Specimen:
         scale, sigma = g.match_stress(scale)
     # the floaters left go from the specimen only: removing them from the dynamics breaks
     # force chains and unjams a packing this close to jamming (measured: -0.1 MPa -> 0)
-    keep = without_floaters(g.positions(), g.radii(scale), g.n)
+    keep = without_floaters(g.positions(), g.radii(scale), lo, hi)
     removed = int((~keep).sum())
-    pos, rad = g.positions()[:g.n][keep], scale * g.r_hat[keep]
-    count = contact_counts(np.concatenate([pos, wall]),
-                           np.concatenate([rad, g.wall_radius]), len(rad))
+    pos, rad = g.positions()[keep], scale * g.r_hat[keep]
+    count = contact_counts(pos, rad, lo, hi)
     vessel_porosity = 1 - np.sum(math.pi * rad**2) / area
-    jammed_porosity = 1 - np.sum(math.pi * g.radii(scale)[:g.n] ** 2) / area
+    jammed_porosity = 1 - np.sum(math.pi * g.radii(scale) ** 2) / area
     while True:  # dropping loose discs can leave a neighbour a floater, and back
         pos, rad = carve(spec, pos, rad)
         if spec.shape == "disc":
             break
-        kept = without_floaters(np.concatenate([pos, wall]),
-                                np.concatenate([rad, g.wall_radius]), len(rad))
+        kept = without_floaters(pos, rad, lo, hi)
         if kept.all():
             break
         removed += int((~kept).sum())
@@ -411,8 +434,9 @@ def genesis(spec: GenesisSpec, log=None) -> Specimen:
         "jammed_porosity": jammed_porosity, "vessel_porosity": vessel_porosity,
         "porosity": specimen_porosity(spec, rad),
         "vessel_mean_contacts": float(count.mean()),
-        "mean_contacts": float(contact_counts(pos, rad, len(rad)).mean()),
+        "mean_contacts": float(contact_counts(pos, rad).mean()),
         "floaters_grown": grown, "floaters_removed": removed, "steps": g.steps,
+        "unbalanced_ratio": float(g.ratio),
         "dt": g.sim.dt, "setup_s": t_setup, "wall_time_s": time.perf_counter() - t0,
         "precision": "float64", "method": "Potyondy & Cundall 2004 sec. 3.1"}
     if log:
@@ -441,8 +465,7 @@ def carve(spec: GenesisSpec, positions, radii) -> tuple:
         c = 0.5 * spec.width
         keep = np.linalg.norm(positions - c, axis=1) + radii <= c
     while True:
-        count = contact_counts(positions[keep], radii[keep], keep.sum())
-        loose = count < 2
+        loose = contact_counts(positions[keep], radii[keep]) < 2
         if not loose.any():
             return positions[keep], radii[keep]
         keep[np.nonzero(keep)[0][loose]] = False
@@ -462,7 +485,7 @@ def regular_specimen(shape: str, width: float, height: float, radius: float,
     meta = {"shape": shape, "width": width, "height": height, "packing": packing,
             "r_min": radius, "r_max": radius, "n_discs": len(rad),
             "porosity": specimen_porosity(spec, rad),
-            "mean_contacts": float(contact_counts(pos, rad, len(rad)).mean())}
+            "mean_contacts": float(contact_counts(pos, rad).mean())}
     return Specimen(pos, rad, meta)
 
 
@@ -497,7 +520,8 @@ def cache_dir() -> Path:
 def cached_genesis(spec: GenesisSpec, log=None) -> Specimen:
     """:func:`genesis`, reusing a specimen generated earlier from the same spec (the file
     name is a hash of every spec field; genesis is deterministic given the spec)."""
-    key = hashlib.sha1(json.dumps(dataclasses.asdict(spec), sort_keys=True).encode())
+    key = hashlib.sha1(json.dumps(dataclasses.asdict(spec) | {"vessel": VESSEL},
+                                  sort_keys=True).encode())
     path = cache_dir() / f"{spec.shape}-{key.hexdigest()[:16]}.h5"
     if path.exists():
         sp = load_specimen(path)
