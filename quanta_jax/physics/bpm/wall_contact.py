@@ -20,6 +20,9 @@ half-plane where the discs live.  For a disc of radius R at x, moving at v with 
   reaction   the force on the wall is minus the sum of the forces on its discs (the platen
              load).
 
+No dashpot: 'contact_dashpots' damp disc-disc contacts only.  Walls act on free discs only
+(fixed and prescribed discs are boundaries themselves).
+
 Energies: strain 0.5 K_n U^2 + F_s^2 / (2 K_s); friction loss per step = work done on the
 shear spring minus the change of its stored energy (as ``linear_contact``); a contact that
 opens releases its shear spring into the friction loss.
