@@ -22,7 +22,7 @@ def coupling_effect(scene: Scene):
 
 def fluid_part(scene: Scene) -> Scene:
     """The scene's fluid half: its groups, materials and SPH effects."""
-    return scene.replace(discs=(), solids=(), bonding=Bonding(), loads=(),
+    return scene.replace(discs=(), solids=(), bonding=Bonding(), loads=(), walls=(),
                          effects=tuple(e for e in scene.effects if e in EFFECTS))
 
 
