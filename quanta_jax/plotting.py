@@ -45,6 +45,12 @@ def plot_frame(data, frame: int, field: str, out):
     else:
         size = max(1.0, 4e4 / max(len(r), 1) * 0.05)
         sc = ax.scatter(r[:, 0], r[:, 1], c=vals, s=size, cmap="viridis", linewidths=0)
+    if data.disc_radius is not None:  # a coupled run: the discs as outlines
+        d = 2 * data.disc_radius
+        ax.add_collection(EllipseCollection(
+            d, d, np.zeros_like(d), units="xy", offsets=data.fields["disc_r"][frame],
+            offset_transform=ax.transData, facecolors="none", edgecolors="0.2",
+            linewidths=1.0))
     fig.colorbar(sc, ax=ax, label=label)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")

@@ -3,7 +3,7 @@ import dataclasses
 
 import pytest
 
-from quanta_jax.scenes.model import Scene
+from quanta_jax.scenes.model import Group, Material, Scene
 from quanta_jax.scenes.validate import SceneError, validate
 from quanta_jax.validation.cantilever import cantilever_scene
 from tests.conftest import assert_refused
@@ -55,7 +55,11 @@ CASES = {
                                  "critical disc time step"),
     "coincident discs": (BASE.replace(discs=BASE.discs + (dataclasses.replace(
         BASE.discs[0], name="copy"),)), "discs", "overlap"),
-    "fluid and discs together": (BASE.replace(groups=(object(),)), "discs", "coupling"),
+    "fluid and discs without a coupling": (BASE.replace(
+        materials=(Material("water", 1000.0, 10.0),),
+        groups=(Group("water", "fluid", "water", ((0.0, 0.0), (0.01, 0.01))),),
+        numerics=dataclasses.replace(BASE.numerics, dx=0.001)), "effects",
+        "exactly one coupling effect"),
 }
 
 

@@ -145,6 +145,7 @@ class RunData:
     params: dict
     log: dict
     last_good: Optional[dict]
+    disc_radius: Optional[np.ndarray] = None  # coupled runs: the discs beside the particles
 
     @property
     def scene(self):
@@ -196,4 +197,6 @@ def load(path) -> RunData:
             kind=f["particles/kind"][()], material=f["particles/material"][()],
             mass=f["particles/mass"][()],
             radius=f["particles/radius"][()] if "particles/radius" in f else None,
+            disc_radius=(f["particles/disc_radius"][()] if "particles/disc_radius" in f
+                         else None),
             params=_datasets(f["params"]), log=log, last_good=lg)
