@@ -54,12 +54,16 @@ def _info(args):
 
 def _plot(args):
     from quanta_jax.io.hdf5 import load
-    from quanta_jax.plotting import plot_frame
+    from quanta_jax.plotting import animate, plot_frame
 
     d = load(args.file)
-    out = Path(args.out) if args.out else Path(args.file).with_suffix(f".{args.field}.png")
-    frame = args.frame if args.frame >= 0 else len(d.t) + args.frame
-    plot_frame(d, frame, args.field, out)
+    ext = "gif" if args.animate else "png"
+    out = Path(args.out) if args.out else Path(args.file).with_suffix(f".{args.field}.{ext}")
+    if args.animate:
+        animate(d, args.field, out)
+    else:
+        plot_frame(d, args.frame if args.frame >= 0 else len(d.t) + args.frame, args.field,
+                   out)
     print(f"wrote {out}")
     return 0
 
@@ -109,13 +113,14 @@ def main(argv=None) -> int:
     i.add_argument("file")
     i.set_defaults(fn=_info)
 
-    pl = sub.add_parser("plot", help="PNG of particles coloured by a field")
+    pl = sub.add_parser("plot", help="PNG (or animated GIF) of particles coloured by a field")
     pl.add_argument("file")
     from quanta_jax.plotting import FIELD_NAMES
 
     pl.add_argument("--field", default="speed", choices=FIELD_NAMES)
     pl.add_argument("--frame", type=int, default=-1, help="frame index (negative from the end)")
-    pl.add_argument("--out", help="PNG path (default next to the run file)")
+    pl.add_argument("--out", help="PNG/GIF path (default next to the run file)")
+    pl.add_argument("--animate", action="store_true", help="every frame as an animated GIF")
     pl.set_defaults(fn=_plot)
 
     v = sub.add_parser("validate", help="run a validation against analytical/published values")

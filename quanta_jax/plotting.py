@@ -23,8 +23,9 @@ _FIELDS = {
 FIELD_NAMES = list(_FIELDS)
 
 
-def plot_frame(data, frame: int, field: str, out):
-    """Particles (discs drawn at their radius) coloured by ``field`` at ``frame``."""
+def _draw(ax, data, frame: int, field: str, scale=None):
+    """Particles (discs drawn at their radius) coloured by ``field`` at ``frame``; coupled
+    runs add their discs as outlines.  ``scale`` (vmin, vmax) fixes the colours."""
     label, get = _FIELDS[field]
     needs = {"pressure": data.p, "density": data.rho}.get(field, 0)
     if needs is None or (field in ("ux", "uy", "stress_xx", "stress_yy")
@@ -33,31 +34,60 @@ def plot_frame(data, frame: int, field: str, out):
                          f"{'disc' if data.rho is None else 'fluid'} run)")
     r = data.r[frame]
     vals = get(data, frame)
-    fig, ax = plt.subplots(figsize=(7, 5), dpi=120)
+    vmin, vmax = scale if scale is not None else (None, None)
     span = np.ptp(r, axis=0).max()
     if data.radius is not None:
         d = 2 * data.radius
         sc = EllipseCollection(d, d, np.zeros_like(d), units="xy", offsets=r,
                                offset_transform=ax.transData, cmap="viridis")
         sc.set_array(vals)
+        sc.set_clim(vmin, vmax)
         ax.add_collection(sc)
         ax.autoscale_view()
     else:
         size = max(1.0, 4e4 / max(len(r), 1) * 0.05)
-        sc = ax.scatter(r[:, 0], r[:, 1], c=vals, s=size, cmap="viridis", linewidths=0)
+        sc = ax.scatter(r[:, 0], r[:, 1], c=vals, s=size, cmap="viridis", linewidths=0,
+                        vmin=vmin, vmax=vmax)
     if data.disc_radius is not None:  # a coupled run: the discs as outlines
         d = 2 * data.disc_radius
         ax.add_collection(EllipseCollection(
             d, d, np.zeros_like(d), units="xy", offsets=data.fields["disc_r"][frame],
             offset_transform=ax.transData, facecolors="none", edgecolors="0.2",
             linewidths=1.0))
-    fig.colorbar(sc, ax=ax, label=label)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title(f"{data.scene.name}  t = {data.t[frame]:.4g} s  (frame {frame})")
     ax.margins(0.02 * span)
+    return sc, label
+
+
+def plot_frame(data, frame: int, field: str, out):
+    """A figure of ``field`` at ``frame`` (see :func:`_draw`), written to ``out``."""
+    fig, ax = plt.subplots(figsize=(7, 5), dpi=120)
+    sc, label = _draw(ax, data, frame, field)
+    fig.colorbar(sc, ax=ax, label=label)
     fig.tight_layout()
     fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def animate(data, field: str, out, fps: int = 10):
+    """Every frame of ``field`` as an animated GIF (Pillow) at ``out``, one colour scale."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    vals = np.concatenate([_FIELDS[field][1](data, k) for k in range(len(data.t))])
+    scale = (float(np.nanmin(vals)), float(np.nanmax(vals)))
+    fig, ax = plt.subplots(figsize=(7, 5), dpi=90)
+    sc, label = _draw(ax, data, 0, field, scale)
+    fig.colorbar(sc, ax=ax, label=label)
+    fig.tight_layout()
+
+    def show(k):
+        ax.clear()
+        _draw(ax, data, k, field, scale)
+
+    FuncAnimation(fig, show, frames=len(data.t)).save(out, writer=PillowWriter(fps=fps))
     plt.close(fig)
     return out

@@ -155,3 +155,16 @@ def test_gas_and_driven_body_conserve_momentum():
     assert np.all(np.isfinite(gained))
     assert np.linalg.norm(gained) > 0.1 * np.linalg.norm(impulse)  # the body did push
     assert np.linalg.norm(gained - impulse) < 0.01 * np.linalg.norm(gained)
+
+
+@pytest.mark.slow
+def test_surge_breaks_a_bonded_plate_and_carries_its_fragments():
+    """Issue 5, validation 5 (float32, 95 s): stable, fluid mass stays in the tank, bonds
+    break, fragments move more than 0.1 m (measured: 34 tension + 10 shear of 49 bonds,
+    0.40 m)."""
+    from quanta_jax.validation.coupling import breaking_plate
+
+    b = breaking_plate()
+    assert b["finite"] and b["min_mass_in_tank"] == 1.0
+    assert b["broken_tension"] + b["broken_shear"] > 0
+    assert b["max_travel"] > 0.1

@@ -144,4 +144,42 @@ def validate_coupling(tier="full", precision="float32") -> bool:
                 ok &= b["error"] < BUOYANCY_GOAL and r["error"] < RELEASE_GOAL
     print(f"goals (dummy coupling, finest): buoyancy within {BUOYANCY_GOAL:.0%}, a0 within "
           f"{RELEASE_GOAL:.0%} -> {'PASS' if ok else 'FAIL'}")
+    if tier != "coarse":
+        b = breaking_plate(precision)
+        fine = (b["finite"] and b["min_mass_in_tank"] == 1.0 and b["broken_tension"]
+                + b["broken_shear"] > 0 and b["max_travel"] > 0.1)
+        print(f"surge on a bonded plate: {b['steps']} steps x {b['substeps']} solid "
+              f"sub-steps, wall {b['wall_s']:.0f} s; finite {b['finite']}, fluid mass in the "
+              f"tank >= {b['min_mass_in_tank']:.4f}, bonds broken {b['broken_tension']} "
+              f"tension + {b['broken_shear']} shear of {b['bonds']}, fragments carried up to "
+              f"{b['max_travel']:.2f} m -> {'PASS' if fine else 'FAIL'}")
+        ok &= fine
     return ok
+
+
+def breaking_plate(precision="float32", t_end=None) -> dict:
+    """The bundled ``surge_on_plate`` case: a dam-break surge breaks a bonded plate.
+    Measures stability (finite, no particle or disc leaves the domain), the fluid mass kept
+    inside the tank, bonds broken by mode, and how far the fragments travel."""
+    from quanta_jax.driver.run import run
+
+    sc = load_case("surge_on_plate").with_numerics(precision=precision)
+    if t_end is not None:
+        sc = sc.with_numerics(t_end=t_end)
+    t0 = time.perf_counter()
+    res = run(sc, progress=False, log=None)
+    wall = time.perf_counter() - t0
+    fluid = np.asarray(res.simulation.state.fluid.kind) == 0
+    mass = np.asarray(res.simulation.state.fluid.mass)[fluid]
+    inside = [mass[(f["r"][fluid, 0] >= 0) & (f["r"][fluid, 0] <= 1.0)
+                   & (f["r"][fluid, 1] >= 0)].sum() / mass.sum() for f in res.frames]
+    last = res.frames[-1]
+    travel = np.linalg.norm(last["disc_r"] - res.frames[0]["disc_r"], axis=1)
+    return {"finite": all(np.isfinite(f["r"]).all() and np.isfinite(f["disc_r"]).all()
+                          for f in res.frames),
+            "min_mass_in_tank": float(min(inside)),
+            "broken_tension": int(last["disc_broken_tension"]),
+            "broken_shear": int(last["disc_broken_shear"]),
+            "bonds": int(res.simulation.state.discs.bonds.count),
+            "max_travel": float(travel.max()), "steps": res.log["steps"],
+            "substeps": res.simulation.substeps, "wall_s": wall}
