@@ -29,7 +29,8 @@ def _me(v_s, inv_m_b, dist=0.105, k=1e5, dt=1e-3):
 
 @pytest.fixture(autouse=True)
 def _float64_for_the_pair_laws(request):
-    if "coarse" in request.node.name or "traces" in request.node.name:
+    """The unit tests of the pair laws compare to 1e-12: float64 for them only."""
+    if not request.node.name.startswith(("test_momentum_exchange", "test_dummies")):
         yield
         return
     with jax.enable_x64(True):
