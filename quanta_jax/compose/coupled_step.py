@@ -53,14 +53,13 @@ def disc_accelerations(discs):
 
 
 def place_dummies(model: CoupledModel, state):
-    """Move the dummies with their discs; returns the fluid state and the lever arms."""
+    """The fluid state with the dummies moved rigidly with their discs."""
     d, dm, fluid = state.discs, state.dummies, state.fluid
     a, alpha = disc_accelerations(d)
     r, v, acc = dummy_kinematics(dm.owner, dm.offset, d.r, d.theta, d.v, d.omega, a, alpha)
-    fluid = fluid.replace(r=fluid.r.at[dm.index].set(model.fluid.domain.wrap(r)),
-                          v=fluid.v.at[dm.index].set(v),
-                          wall_acceleration=fluid.wall_acceleration.at[dm.index].set(acc))
-    return fluid, r - d.r[dm.owner]
+    return fluid.replace(r=fluid.r.at[dm.index].set(model.fluid.domain.wrap(r)),
+                         v=fluid.v.at[dm.index].set(v),
+                         wall_acceleration=fluid.wall_acceleration.at[dm.index].set(acc))
 
 
 def dummy_loads(model: CoupledModel, state):
@@ -103,7 +102,7 @@ def build_coupled_step(model: CoupledModel):
         discs = disc_init(state.discs, d_nbrs, params.solid)
         state = state.replace(discs=discs)
         if dummies:
-            fluid, _ = place_dummies(model, state)
+            fluid = place_dummies(model, state)
             state = state.replace(fluid=fluid)
         state = state.replace(fluid=fluid_init(state.fluid, fl_nbrs, params.fluid))
         return loads(state)
@@ -117,7 +116,7 @@ def build_coupled_step(model: CoupledModel):
         state = state.replace(discs=discs)
         if dummies:
             with jax.named_scope("dummy_particle_coupling"):
-                fluid, _ = place_dummies(model, state)
+                fluid = place_dummies(model, state)
             state = state.replace(fluid=fluid)
         fluid, fl_nbrs = fluid_step(state.fluid, fl_nbrs, params.fluid)
         state = state.replace(fluid=fluid)

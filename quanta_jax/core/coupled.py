@@ -25,6 +25,10 @@ class BodyDummies:
     offset: jnp.ndarray
 
 
+def _of_fluid(name: str):
+    return property(lambda self: getattr(self.fluid, name))
+
+
 @pytree_dataclass
 class CoupledState:
     """Fluid particles, discs, and the dummies that tie them (None with momentum exchange).
@@ -38,33 +42,13 @@ class CoupledState:
     dummies: Optional[BodyDummies] = None
 
     # the run loop and writer see the SPH particles as "the particles"
-    @property
-    def t(self):
-        return self.fluid.t
-
-    @property
-    def step(self):
-        return self.fluid.step
-
-    @property
-    def n(self) -> int:
-        return self.fluid.n
-
-    @property
-    def r(self):
-        return self.fluid.r
-
-    @property
-    def kind(self):
-        return self.fluid.kind
-
-    @property
-    def material(self):
-        return self.fluid.material
-
-    @property
-    def mass(self):
-        return self.fluid.mass
+    t = _of_fluid("t")
+    step = _of_fluid("step")
+    n = _of_fluid("n")
+    r = _of_fluid("r")
+    kind = _of_fluid("kind")
+    material = _of_fluid("material")
+    mass = _of_fluid("mass")
 
 
 @pytree_dataclass
