@@ -34,6 +34,9 @@ def _draw(ax, data, frame: int, field: str, scale=None):
                          f"{'disc' if data.rho is None else 'fluid'} run)")
     r = data.r[frame]
     vals = get(data, frame)
+    if "active" in data.fields:  # open boundaries: leave out the parked spare particles
+        keep = data.fields["active"][frame].astype(bool)
+        r, vals = r[keep], np.broadcast_to(vals, keep.shape)[keep]
     vmin, vmax = scale if scale is not None else (None, None)
     span = np.ptp(r, axis=0).max()
     if data.radius is not None:

@@ -21,20 +21,25 @@ does the specific internal energy of a gas, e^{n+1} = e^n + dt E^n, with an ener
 Using the previous step's velocity in D instead lags the acoustic feedback and makes a
 resting tank blow up (measured: hydrostatic tank, t ~ 0.8).
 Walls are fixed in space; their velocity is a boundary value (e.g. a sliding lid).
+With open boundaries, particles are created and parked right after the drift, before the
+neighbour update (``physics.sph.open_boundaries.recycle``), so the rates see the new set.
 """
 from __future__ import annotations
 
 import jax.numpy as jnp
 
 from quanta_jax.core.state import Kind
+from quanta_jax.physics.sph.open_boundaries import recycle
 
 
-def kick_drift_kick(rates_fn, domain, neighbour_update, dt: float):
+def kick_drift_kick(rates_fn, domain, neighbour_update, dt: float, open_boundary=None):
     """Returns ``init(state, nbrs, params)`` and ``step(state, nbrs, params)``.
 
     ``rates_fn(state, nbrs, params, lookahead) -> dict`` with ``dv`` and ``drho`` and,
     where the effects produce them, ``rho`` (summation density), ``drift`` (XSPH), ``dh``
     (smoothing-length rate) and ``de`` (energy equation; without it ``e`` stays constant).
+    ``open_boundary``: None or the :class:`~quanta_jax.physics.sph.open_boundaries.
+    OpenBoundaryZones` of the scene.
     """
 
     def store(state, rates):
@@ -51,12 +56,16 @@ def kick_drift_kick(rates_fn, domain, neighbour_update, dt: float):
         v_drift = v_half if state.drift is None else v_half + state.drift
         # wall particles stay put: their velocity is the wall's surface velocity (a lid)
         moves = (state.kind == Kind.FLUID)[:, None]
+        r_old = state.r
         r = domain.wrap(jnp.where(moves, state.r + dtc * v_drift, state.r))
-        nbrs = neighbour_update(r, nbrs)
         step_no = state.step + 1
         # time from the step count: accumulating t += dt drifts in float32
         state = state.replace(r=r, v=v_half, rho=state.rho + dtc * state.drho,
                               t=step_no.astype(dtc.dtype) * dtc, step=step_no)
+        if open_boundary is not None:
+            state = recycle(open_boundary, r_old, state)
+            v_half = state.v
+        nbrs = neighbour_update(state.r, nbrs)
         if state.h is not None:
             state = state.replace(h=state.h + dtc * state.dh)
         if state.de is not None:

@@ -7,6 +7,7 @@ is not listed leaves no trace (tested by inspecting the jaxpr).
 from __future__ import annotations
 
 import dataclasses
+from typing import Optional
 
 import jax
 import jax.numpy as jnp
@@ -18,6 +19,7 @@ from quanta_jax.core.space import Domain
 from quanta_jax.core.state import Kind
 from quanta_jax.physics.body_force import ramped_body_force
 from quanta_jax.physics.sph.kernels import Kernel
+from quanta_jax.physics.sph.open_boundaries import OpenBoundaryZones, density_evolves, interior
 from quanta_jax.physics.sph.smoothing_length import smoothing_length_rate
 
 
@@ -33,6 +35,7 @@ class StepModel:
     eos: tuple  # EOS name per material
     neighbours: NeighbourFns
     wall_reactions: bool = False  # report the fluid's force on each wall particle
+    open_boundary: Optional[OpenBoundaryZones] = None  # inflow/outflow buffers
 
     @property
     def chosen(self):
@@ -87,7 +90,11 @@ def build_rates(model: StepModel):
 
     def rates(state, nbrs, params, lookahead):
         ctx = evaluate_fields(model, state, nbrs, params)
-        fluid = ctx.is_fluid
+        fluid = dense = ctx.is_fluid
+        if model.open_boundary is not None:
+            # buffer particles carry imposed or frozen values: their rates are discarded
+            fluid = fluid & interior(model.open_boundary, state.r)
+            dense = dense & density_evolves(model.open_boundary, state.r)
         dv, terms = _sum_stage(ctx, names("acceleration"), lambda e: e.acceleration(ctx),
                                jnp.zeros_like(state.v), keep_terms=True)
         # only fluid particles move freely; walls keep their prescribed velocity
@@ -95,7 +102,7 @@ def build_rates(model: StepModel):
         v_ahead = state.v + lookahead * dv
         drho = _sum_stage(ctx, names("density_rate"), lambda e: e.density_rate(ctx, v_ahead),
                           jnp.zeros_like(state.rho))
-        out = {"dv": dv, "drho": drho if walls_evolve else drho * fluid}
+        out = {"dv": dv, "drho": drho * ((dense | ~ctx.is_fluid) if walls_evolve else dense)}
         if model.wall_reactions:
             with jax.named_scope("wall_reactions"):
                 out["wall_force"] = wall_reactions(ctx, terms)
@@ -106,6 +113,8 @@ def build_rates(model: StepModel):
                                        jnp.zeros_like(state.rho)) * fluid
         if any(e in model.effects for e in SUMMATION_EFFECTS):
             out["rho"] = ctx.fields["rho"]
+            if model.open_boundary is not None:
+                out["rho"] = jnp.where(dense | ~ctx.is_fluid, out["rho"], state.rho)
         if names("drift"):
             v_end = state.v + 0.5 * lookahead * dv
             out["drift"] = _sum_stage(ctx, names("drift"), lambda e: e.drift(ctx, v_end),
@@ -134,6 +143,19 @@ def wall_reactions(ctx, terms):
     return jnp.where(fluid[:, None], zero, ctx.state.mass[:, None] * acc)
 
 
+def wall_reactions_by_effect(model: StepModel, state, nbrs, params) -> dict:
+    """:func:`wall_reactions` split by the acceleration effect that exerts them (pressure,
+    viscosity, ...): ``{effect name: (N, 2) force}``, for output (one extra evaluation)."""
+    ctx = evaluate_fields(model, state, nbrs, params)
+    out = {}
+    for name in model.with_stage("acceleration"):
+        with jax.named_scope(name):
+            terms = EFFECTS[name].acceleration(ctx)
+        if isinstance(terms, PairTerms):
+            out[name] = wall_reactions(ctx, terms)
+    return out
+
+
 def _sum_stage(ctx, names, contribution, zero, keep_terms=False):
     """Add each effect's contribution: pair terms pair by pair (one scatter), arrays as is.
     With ``keep_terms`` also return the summed pair terms (None if there are none)."""
@@ -152,7 +174,8 @@ def _sum_stage(ctx, names, contribution, zero, keep_terms=False):
 
 def build_step(model: StepModel):
     """``(init, step)`` for the scene's effects on the kick-drift-kick integrator."""
-    return kick_drift_kick(build_rates(model), model.domain, model.neighbours.update, model.dt)
+    return kick_drift_kick(build_rates(model), model.domain, model.neighbours.update, model.dt,
+                           model.open_boundary)
 
 
 def pressure_field(model: StepModel, state, nbrs, params):

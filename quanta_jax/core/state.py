@@ -40,7 +40,9 @@ class ParticleState:
     particles (``quanta_jax.physics.coupling``): ``wall_acceleration`` (N, 2) of every wall
     particle [m/s^2] (zero for fixed walls), used in the wall-pressure extrapolation, and
     ``wall_force`` (N, 2) the force the fluid exerted on each wall particle in the last
-    evaluation [N per metre of depth], summed back onto the owning disc.
+    evaluation [N per metre of depth], summed back onto the owning disc.  Scenes with open
+    boundaries (``physics.sph.open_boundaries``): ``unplaced`` (scalar) counts particles
+    the boundaries could not create or park (a run stops when it is non-zero).
     """
 
     r: jnp.ndarray
@@ -62,6 +64,7 @@ class ParticleState:
     de: Optional[jnp.ndarray] = None
     wall_acceleration: Optional[jnp.ndarray] = None
     wall_force: Optional[jnp.ndarray] = None
+    unplaced: Optional[jnp.ndarray] = None
 
     @property
     def n(self) -> int:

@@ -10,7 +10,7 @@ import numpy as np
 
 from quanta_jax.compose.coupled_step import CoupledModel, build_coupled_step
 from quanta_jax.compose.disc_step import carry_contact_history
-from quanta_jax.compose.step import pressure_field
+from quanta_jax.compose.step import pressure_field, wall_reactions_by_effect
 from quanta_jax.compose.timestep import time_step_limits
 from quanta_jax.core.coupled import BodyDummies, CoupledParams, CoupledState
 from quanta_jax.core.precision import real_dtype
@@ -33,6 +33,7 @@ from quanta_jax.driver.simulation import (
     step_model,
 )
 from quanta_jax.physics.sph.eos import GASES
+from quanta_jax.physics.sph.open_boundaries import parked
 from quanta_jax.scenes.coupled import (
     coupling_effect,
     displaced_fluid,
@@ -178,6 +179,14 @@ def prepare_coupled(scene: Scene) -> Simulation:
         out |= {f"disc_{k}": v for k, v in d_out.items()}
         load = jax.ops.segment_sum(s.discs.fluid_force, group_of, num_segments=len(groups))
         out |= {"disc_fluid_force": s.discs.fluid_force, "body_fluid_force": load}
+        if dummies:
+            # the share of each fluid force (pressure, viscosity, ...) in the body load
+            owner_group = group_of[s.dummies.owner]
+            for name, f_w in wall_reactions_by_effect(model_f, f, n[0], prm.fluid).items():
+                out[f"body_force_{name}"] = jax.ops.segment_sum(
+                    f_w[s.dummies.index], owner_group, num_segments=len(groups))
+        if f.unplaced is not None:
+            out["active"] = (~parked(model_f.open_boundary, f.r)).astype(jnp.int8)
         return out
 
     rest = fparams.rest_density

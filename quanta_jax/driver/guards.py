@@ -44,6 +44,9 @@ def fluid_health(state, rest_density, domain, gas=None):
         liquid = fluid & ~on_gas
     variation = jnp.where(liquid, jnp.abs(state.rho / rest_density[state.material] - 1.0), 0.0)
     escaped = domain.outside(state.r) & fluid
+    if state.unplaced is not None:
+        # an open boundary that could not create or park a particle fails every particle
+        escaped = escaped | (state.unplaced > 0)
     return finite, variation, escaped
 
 
@@ -78,7 +81,22 @@ def diagnose(sim, state, nbrs, max_steps):
     return None
 
 
+def _unplaced_message(sim, state):
+    """The open boundaries ran out of spare particles or parking slots, or None."""
+    fluid = state.fluid if sim.family == "coupled" else state
+    lost = getattr(fluid, "unplaced", None)
+    if lost is None or int(lost) == 0:
+        return None
+    return (f"run stopped at step {int(state.step)} (t = {float(state.t):.6g} s): the open "
+            f"boundaries could not create or park {int(lost)} particles (no spare particle "
+            "left for the inflow, or more particles left through the outflow than the "
+            "parking lattice holds): raise open_boundary.pool.")
+
+
 def _describe(sim, prev, state, finite, variation, escaped, bad):
+    lost = _unplaced_message(sim, state)
+    if lost is not None:
+        return lost, int(state.step), [], prev
     if sim.family == "coupled":
         return _describe_coupled(sim, prev, state, finite, variation, escaped, bad)
     step = int(state.step)

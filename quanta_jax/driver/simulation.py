@@ -18,6 +18,7 @@ from quanta_jax.driver.guards import fluid_health
 from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE, GASES, ideal_gas_internal_energy
 from quanta_jax.physics.sph.kernels import get_kernel
 from quanta_jax.physics.sph.morris_walls import wall_normals
+from quanta_jax.physics.sph.open_boundaries import parked
 from quanta_jax.scenes.coupled import coupling_effect
 from quanta_jax.scenes.derived import (
     cutoff,
@@ -27,6 +28,7 @@ from quanta_jax.scenes.derived import (
     smoothing_length,
 )
 from quanta_jax.scenes.model import Scene
+from quanta_jax.scenes.open_boundary import boundary_particles, open_boundary_zones, run_domain_x
 from quanta_jax.scenes.validate import validate
 
 _KINDS = {"fluid": Kind.FLUID, "wall": Kind.WALL}
@@ -138,6 +140,19 @@ def initial_state(scene: Scene, dtype) -> ParticleState:
         spacing.append(np.full(n, group_spacing(scene, g)))
         e.append(np.full(n, ideal_gas_internal_energy(g.pressure, mt.density, mt.gas_gamma)
                          if mt.eos in GASES else 0.0))
+    if scene.open_boundary is not None:
+        zones = open_boundary_zones(scene)
+        pts, vel = boundary_particles(scene, zones)
+        n = len(pts)
+        r.append(pts)
+        v.append(vel)
+        kind.append(np.full(n, int(Kind.FLUID), np.int32))
+        mat.append(np.full(n, zones.material, np.int32))
+        rho.append(np.full(n, scene.materials[zones.material].density))
+        spacing.append(np.full(n, scene.numerics.dx))
+        e.append(np.full(n, zones.energy))
+        normal.append(np.zeros_like(pts))
+        depth.append(np.zeros(n))
     rho, spacing = np.concatenate(rho), np.concatenate(spacing)
     n = len(rho)
     state = ParticleState(
@@ -156,6 +171,8 @@ def initial_state(scene: Scene, dtype) -> ParticleState:
         state = state.replace(drift=jnp.zeros((n, 2), dtype))
     if has_gas(scene):
         state = state.replace(e=jnp.asarray(np.concatenate(e), dtype))
+    if scene.open_boundary is not None:
+        state = state.replace(unplaced=jnp.asarray(0, jnp.int32))
     return state
 
 
@@ -192,8 +209,12 @@ def schedule(times: list, dt_max: float, max_chunk: int):
 
 
 def scene_domain(scene: Scene) -> Domain:
-    return Domain(tuple(map(float, scene.domain.lo)), tuple(map(float, scene.domain.hi)),
-                  tuple(scene.domain.periodic))
+    """The run's domain: the scene's, extended in x by the open boundaries' buffers and
+    parking lattice."""
+    lo, hi = list(map(float, scene.domain.lo)), list(map(float, scene.domain.hi))
+    if scene.open_boundary is not None:
+        lo[0], hi[0] = run_domain_x(open_boundary_zones(scene))
+    return Domain(tuple(lo), tuple(hi), tuple(scene.domain.periodic))
 
 
 def step_model(scene: Scene, dt: float, wall_reactions: bool = False) -> StepModel:
@@ -202,9 +223,10 @@ def step_model(scene: Scene, dt: float, wall_reactions: bool = False) -> StepMod
     domain = scene_domain(scene)
     h = smoothing_length(scene)
     nfns = neighbour_list(domain, cutoff(scene), num.skin * h, num.capacity_multiplier)
+    zones = None if scene.open_boundary is None else open_boundary_zones(scene)
     return StepModel(domain=domain, kernel=get_kernel(num.kernel), h=h, dt=dt,
                      effects=tuple(scene.effects), eos=tuple(m.eos for m in scene.materials),
-                     neighbours=nfns, wall_reactions=wall_reactions)
+                     neighbours=nfns, wall_reactions=wall_reactions, open_boundary=zones)
 
 
 def prepare(scene: Scene) -> Simulation:
@@ -234,6 +256,8 @@ def prepare(scene: Scene) -> Simulation:
 
     def frame_fields(s, n, prm):
         out = {"r": s.r, "v": s.v, "rho": s.rho, "p": pressure_field(model, s, n, prm)}
+        if s.unplaced is not None:
+            out["active"] = (~parked(model.open_boundary, s.r)).astype(jnp.int8)  # spares: 0
         return out | ({"e": s.e} if s.e is not None else {})
 
     gas = None

@@ -70,6 +70,9 @@ def scene_time_step_limits(scene: Scene) -> dict:
     hotter gas lowers numerics.cfl accordingly."""
     mats = scene.materials
     speeds = [math.hypot(*g.velocity) for g in scene.groups]
+    ob = scene.open_boundary
+    if ob is not None:
+        speeds += [ob.velocity] if ob.velocity is not None else [u for _, u in ob.profile]
     return time_step_limits(
         h=smoothing_length(scene),
         sound_speed=max(initial_sound_speeds(scene)),

@@ -177,6 +177,31 @@ class Wall:
 
 
 @dataclasses.dataclass(frozen=True)
+class OpenBoundary:
+    """Inflow at x = domain.lo[0] and outflow at x = domain.hi[0], the flow along +x, the
+    y axis periodic (Federico et al. 2012; ``physics.sph.open_boundaries``).
+
+    The inflow buffer (one kernel support thick, left of the domain) imposes the velocity
+    ``velocity`` [m/s] (uniform) or, with ``profile`` [[y, u], ...], u(y) interpolated
+    linearly, on particles of ``material``.  With ``pressure`` [Pa] it imposes their
+    density too (liquids: through the inverse EOS; gases: required, e = p / ((gamma - 1)
+    rho)); without it (liquids) their density follows the continuity equation.  The outflow
+    buffer (right of the domain) keeps the velocity of what enters it and imposes the
+    density at ``outflow_pressure`` [Pa] (liquids: default the background pressure; gases:
+    without it the density is frozen, as a supersonic outflow needs).  ``pool`` spare
+    particles (default: two lattice columns) wait in a parking lattice beyond the outflow
+    to be spawned at the inflow.  The fluid groups fill the domain itself.
+    """
+
+    material: str
+    velocity: Optional[float] = None
+    profile: Optional[tuple] = None
+    pressure: Optional[float] = None
+    outflow_pressure: Optional[float] = None
+    pool: Optional[int] = None
+
+
+@dataclasses.dataclass(frozen=True)
 class Numerics:
     """Discretisation and run control.
 
@@ -242,6 +267,7 @@ class Scene:
     seed: int = 0  # random draws (bond strengths)
     # k_n [N/m per metre] of 'momentum_exchange_coupling'; None: rho c^2 of the stiffest fluid
     coupling_stiffness: Optional[float] = None
+    open_boundary: Optional[OpenBoundary] = None  # inflow/outflow along x
 
     def replace(self, **changes) -> "Scene":
         return dataclasses.replace(self, **changes)
@@ -287,7 +313,8 @@ class Scene:
         return cls.from_toml(Path(path).read_text())
 
 
-_NESTED = {"domain": SceneDomain, "numerics": Numerics, "bonding": Bonding}
+_NESTED = {"domain": SceneDomain, "numerics": Numerics, "bonding": Bonding,
+           "open_boundary": OpenBoundary}
 _LISTS = {"materials": Material, "groups": Group, "solids": Solid, "discs": DiscGroup,
           "loads": PointLoad, "walls": Wall}
 

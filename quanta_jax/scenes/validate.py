@@ -123,6 +123,44 @@ def _validate_multiphase(scene: Scene, add) -> None:
                 "(Colagrossi & Landrini 2003 volume form).")
 
 
+def _validate_open_boundary(scene: Scene, add) -> None:
+    """Inflow/outflow along x with a periodic y axis (``scenes.model.OpenBoundary``)."""
+    ob, d, f = scene.open_boundary, scene.domain, "open_boundary"
+    names = [m.name for m in scene.materials]
+    if ob.material not in names:
+        add(f"{f}.material",
+            f"{ob.material!r} is not a material.{_did_you_mean(ob.material, names)}")
+        return
+    m = scene.materials[names.index(ob.material)]
+    if d.periodic != (False, True):
+        add("domain.periodic", f"open boundaries take the flow along x with a periodic y axis:"
+            f" set periodic = [false, true], got {list(d.periodic)}.")
+    if (ob.velocity is None) == (ob.profile is None):
+        add(f"{f}.velocity", "give exactly one of velocity (a uniform inflow speed, m/s) or "
+            "profile ([[y, u], ...]).")
+    elif ob.velocity is not None and not ob.velocity > 0:
+        add(f"{f}.velocity", f"inflow speed must be > 0 m/s (the flow goes along +x), got "
+            f"{ob.velocity}.")
+    elif ob.profile is not None:
+        rows = ob.profile
+        ok = isinstance(rows, tuple) and rows and all(_is_pair(r) for r in rows)
+        ys = [r[0] for r in rows] if ok else []
+        if not ok or any(b <= a for a, b in zip(ys, ys[1:])):
+            add(f"{f}.profile", f"must be [[y, u], ...] with increasing y, got {rows!r}.")
+        elif min(r[1] for r in rows) <= 0:
+            add(f"{f}.profile", "every inflow speed u must be > 0 m/s (the flow goes along "
+                "+x): a particle with u <= 0 would never leave the inflow buffer.")
+    if m.eos in GASES and not (ob.pressure is not None and ob.pressure > 0):
+        add(f"{f}.pressure", f"a gas inflow ({ob.material}) needs its pressure > 0 Pa, got "
+            f"{ob.pressure}.")
+    if ob.pool is not None and not (isinstance(ob.pool, int) and ob.pool >= 1):
+        add(f"{f}.pool", f"spare particles must be an integer >= 1, got {ob.pool!r}; omit it "
+            "for two lattice columns.")
+    if "smoothing_length_evolution" in scene.effects:
+        add("effects", "'smoothing_length_evolution' cannot be combined with open boundaries "
+            "(spawned particles would need their own h): drop one of them.")
+
+
 def _validate_fluid(scene: Scene, add, P, dummy_walls: bool = False) -> None:
     num = scene.numerics
 
@@ -243,6 +281,8 @@ def _validate_fluid(scene: Scene, add, P, dummy_walls: bool = False) -> None:
         add("effects", "lists 'viscosity' but every material has viscosity = 0: set "
             "materials[].viscosity or drop the effect.")
     _validate_sph_options(scene, add)
+    if scene.open_boundary is not None and dom_ok:
+        _validate_open_boundary(scene, add)
 
     # groups
     gnames = [g.name for g in scene.groups]

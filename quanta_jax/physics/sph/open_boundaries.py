@@ -1,0 +1,153 @@
+"""Inflow/outflow boundaries on a fixed-size particle set (Federico et al. 2012).
+
+Federico, Marrone, Colagrossi, Aristodemo & Antuono 2012, Eur. J. Mech. B/Fluids 34:35-46.
+The flow enters at x = x_in and leaves at x = x_out, along +x; the other axis is periodic.
+Each particle's zone follows from its x alone:
+
+* inflow buffer, x_in - L <= x < x_in (L >= one kernel support): the particles move at the
+  imposed velocity u(y); their density is either imposed too or (the incompressible
+  choice: velocity in, pressure out) follows the continuity equation, so the inflow
+  pressure adjusts to the flow;
+* interior, x_in <= x <= x_out: ordinary fluid;
+* outflow buffer, x_out < x <= x_out + L: the particles keep the velocity they had on
+  entering (zero gradient) and either take the imposed outflow density (pressure), which
+  anchors the pressure level, or keep their own (frozen; a supersonic outflow);
+* parked, x >= x_park: the pool of spare particles, one per slot of a lattice whose spacing
+  exceeds the neighbour range, so a parked particle has no neighbours and costs only its
+  share of the cell list.
+
+When an inflow particle crosses x_in it becomes fluid and a spare particle takes its place
+at x - L (same y), so the buffer lattice is continued exactly (Federico's creation rule).
+An outflow particle that passes x_out + L is parked.  The particle count never changes, so
+the step compiles once; a pool that runs dry (or a parking lattice that fills) is counted in
+``ParticleState.unplaced`` and stops the run (``driver.guards``), never silently.
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import Optional
+
+import jax.numpy as jnp
+
+from quanta_jax.core.state import Kind
+
+
+@dataclasses.dataclass(frozen=True)
+class OpenBoundaryZones:
+    """Static geometry of the open boundaries (trace-time constants).
+
+    ``x_in``/``x_out`` the inflow/outflow sections [m], ``buffer`` their thickness L [m];
+    parking: slots from (``park_x``, ``y_lo``) on a lattice of ``park_spacing`` [m] with
+    ``park_rows`` slots per column and ``park_slots`` in all; inflow: ``profile_y`` and
+    ``profile_u`` [m/s] tabulate u(y) (piecewise linear; one entry for a uniform stream);
+    ``inflow_density`` [kg/m^3] is imposed, or None (continuity), ``energy`` [J/kg] (gases)
+    is imposed, on particles of ``material`` (index) with ``mass`` [kg/m];
+    ``outflow_density`` is imposed, or None (frozen); ``max_spawn`` bounds how many
+    particles may cross x_in in one step (static array size).
+    """
+
+    x_in: float
+    x_out: float
+    buffer: float
+    y_lo: float
+    park_x: float
+    park_spacing: float
+    park_rows: int
+    park_slots: int
+    profile_y: tuple
+    profile_u: tuple
+    inflow_density: Optional[float]
+    outflow_density: Optional[float]
+    energy: float
+    material: int
+    mass: float
+    max_spawn: int
+
+    @property
+    def x_end(self) -> float:
+        return self.x_out + self.buffer
+
+    def inflow_velocity(self, y):
+        """u(y) of the inflow, (n, 2)."""
+        ys, us = (jnp.asarray(a, y.dtype) for a in (self.profile_y, self.profile_u))
+        u = jnp.interp(y, ys, us)
+        return jnp.stack([u, jnp.zeros_like(u)], axis=-1)
+
+    def slot_positions(self, rank, dtype):
+        """Parking position of the spare particle of ``rank`` (0, 1, ...)."""
+        col, row = rank // self.park_rows, rank % self.park_rows
+        s = self.park_spacing
+        return jnp.stack([self.park_x + (col + 0.5) * s, self.y_lo + (row + 0.5) * s],
+                         axis=-1).astype(dtype)
+
+
+def interior(zones: OpenBoundaryZones, r):
+    """Particles whose rates are integrated: x_in <= x <= x_out."""
+    return (r[:, 0] >= zones.x_in) & (r[:, 0] <= zones.x_out)
+
+
+def density_evolves(zones: OpenBoundaryZones, r):
+    """Particles whose density follows the continuity equation: the interior, and the
+    inflow buffer unless its density is imposed."""
+    if zones.inflow_density is not None:
+        return interior(zones, r)
+    return (r[:, 0] >= zones.x_in - zones.buffer) & (r[:, 0] <= zones.x_out)
+
+
+def parked(zones: OpenBoundaryZones, r):
+    return r[:, 0] >= zones.park_x
+
+
+def recycle(zones: OpenBoundaryZones, r_old, state):
+    """Create and remove particles after a drift from ``r_old`` to ``state.r``.
+
+    Each particle that crossed x_in is followed by a spare one spawned at x - L with the
+    inflow velocity and the imposed inflow density (or the crossing particle's); each that
+    left the outflow buffer is parked; particles in the outflow buffer take the imposed
+    outflow density.  Spawned and parked particles get zero rates.  ``state.unplaced``
+    grows by the particles that found no spare particle or no parking slot.
+    """
+    n = state.n
+    fluid = state.kind == Kind.FLUID
+    x_old, x = r_old[:, 0], state.r[:, 0]
+    was_parked = fluid & (x_old >= zones.park_x)
+    pool = was_parked | (fluid & (x > zones.x_end))
+    crossed = fluid & (x_old < zones.x_in) & (x >= zones.x_in)
+
+    # the k-th crossing particle is followed by the k-th spare one, in index order
+    src = jnp.nonzero(crossed, size=zones.max_spawn, fill_value=n)[0]
+    dst = jnp.nonzero(pool, size=zones.max_spawn, fill_value=n)[0]
+    pair = (src < n) & (dst < n)
+    dst = jnp.where(pair, dst, n)  # index n: dropped by the scatters below
+    at = jnp.clip(src, 0, n - 1)
+    spawn_r = state.r[at] - jnp.asarray([zones.buffer, 0.0], state.r.dtype)
+    spawned = jnp.zeros(n, bool).at[dst].set(True, mode="drop")
+
+    # the rest of the pool fills the parking lattice in index order
+    stay = pool & ~spawned
+    rank = jnp.cumsum(stay) - 1
+    fits = stay & (rank < zones.park_slots)
+    r = jnp.where(fits[:, None], zones.slot_positions(rank, state.r.dtype), state.r)
+    r = r.at[dst].set(spawn_r, mode="drop")
+    v = jnp.where(fits[:, None], 0.0, state.v)
+    v = v.at[dst].set(zones.inflow_velocity(spawn_r[:, 1]), mode="drop")
+    reset = spawned | fits
+    rho = state.rho.at[dst].set(state.rho[at] if zones.inflow_density is None
+                                else zones.inflow_density, mode="drop")
+    if zones.outflow_density is not None:
+        out_zone = fluid & ~reset & (r[:, 0] > zones.x_out) & (r[:, 0] <= zones.x_end)
+        rho = jnp.where(out_zone, zones.outflow_density, rho)
+    out = dict(r=r, v=v, rho=rho,
+               mass=jnp.where(spawned, zones.mass, state.mass),
+               material=jnp.where(spawned, zones.material, state.material),
+               dv=jnp.where(reset[:, None], 0.0, state.dv),
+               drho=jnp.where(reset, 0.0, state.drho),
+               unplaced=state.unplaced + jnp.sum(crossed) - jnp.sum(pair)
+               + jnp.sum(stay & ~fits))
+    if state.e is not None:
+        out["e"] = jnp.where(spawned, zones.energy, state.e)
+    if state.de is not None:
+        out["de"] = jnp.where(reset, 0.0, state.de)
+    if state.drift is not None:
+        out["drift"] = jnp.where(reset[:, None], 0.0, state.drift)
+    return state.replace(**out)

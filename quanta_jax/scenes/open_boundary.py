@@ -1,0 +1,107 @@
+"""Open-boundary layout of a scene: buffer and spare particles, zones, the extended domain.
+
+The scene's domain is the interior; the run's domain adds the inflow buffer on the left and
+the outflow buffer and the parking lattice of spare particles on the right
+(``physics.sph.open_boundaries``).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE, GASES, ideal_gas_internal_energy
+from quanta_jax.physics.sph.open_boundaries import OpenBoundaryZones
+from quanta_jax.scenes.derived import cutoff, smoothing_length
+from quanta_jax.scenes.geometry import cells
+from quanta_jax.scenes.model import Scene
+
+PARKING_MARGIN = 1.1  # parking slots this many neighbour ranges apart: no pairs
+
+
+def lattice_rows(scene: Scene) -> np.ndarray:
+    """y of the lattice rows across the (periodic) domain."""
+    dx, (lo, hi) = scene.numerics.dx, (scene.domain.lo[1], scene.domain.hi[1])
+    return lo + (np.arange(cells(lo, hi, dx)) + 0.5) * dx
+
+
+def boundary_states(scene: Scene) -> tuple:
+    """(inflow density, outflow density, specific internal energy) of the open
+    boundaries; a density is None where it is not imposed (see ``OpenBoundary``)."""
+    ob = scene.open_boundary
+    m = scene.materials[scene.material_index(ob.material)]
+    if m.eos in GASES:
+        e = ideal_gas_internal_energy(ob.pressure, m.density, m.gas_gamma)
+        out = None if ob.outflow_pressure is None else ob.outflow_pressure / (
+            (m.gas_gamma - 1.0) * e)
+        return m.density, out, e
+    inverse = EQUATIONS_OF_STATE[m.eos][1]
+
+    def density(p):
+        return float(inverse(p, m.density, m.sound_speed, m.tait_gamma, m.background_pressure))
+
+    p_out = m.background_pressure if ob.outflow_pressure is None else ob.outflow_pressure
+    return (None if ob.pressure is None else density(ob.pressure)), density(p_out), 0.0
+
+
+def inflow_profile(scene: Scene) -> tuple:
+    """(y, u) table of the inflow velocity."""
+    ob = scene.open_boundary
+    if ob.profile is not None:
+        ys, us = zip(*ob.profile)
+        return tuple(map(float, ys)), tuple(map(float, us))
+    return (float(scene.domain.lo[1]),), (float(ob.velocity),)
+
+
+def open_boundary_zones(scene: Scene) -> OpenBoundaryZones:
+    num = scene.numerics
+    dx = num.dx
+    rows = lattice_rows(scene)
+    buffer = math.ceil(cutoff(scene) / dx - 1e-9) * dx
+    reach = cutoff(scene) + num.skin * smoothing_length(scene)
+    spacing = PARKING_MARGIN * reach
+    height = scene.domain.hi[1] - scene.domain.lo[1]
+    park_rows = max(1, int(height // spacing))
+    pool = pool_size(scene)
+    rho_in, rho_out, e = boundary_states(scene)
+    m = scene.materials[scene.material_index(scene.open_boundary.material)]
+    ys, us = inflow_profile(scene)
+    x_out = float(scene.domain.hi[0])
+    return OpenBoundaryZones(
+        x_in=float(scene.domain.lo[0]), x_out=x_out, buffer=buffer,
+        y_lo=float(scene.domain.lo[1]), park_x=x_out + buffer + reach,
+        park_spacing=spacing, park_rows=park_rows,
+        # room for the pool and as many particles again that the outflow may release first
+        park_slots=park_rows * math.ceil(2 * pool / park_rows),
+        profile_y=ys, profile_u=us, inflow_density=rho_in, outflow_density=rho_out, energy=e,
+        material=scene.material_index(m.name), mass=m.density * dx * dx,
+        max_spawn=2 * len(rows))
+
+
+def pool_size(scene: Scene) -> int:
+    ob = scene.open_boundary
+    return ob.pool if ob.pool is not None else 2 * len(lattice_rows(scene))
+
+
+def run_domain_x(zones: OpenBoundaryZones) -> tuple:
+    """x extent of the run's domain: inflow buffer to the end of the parking lattice."""
+    cols = zones.park_slots // zones.park_rows
+    return zones.x_in - zones.buffer, zones.park_x + cols * zones.park_spacing
+
+
+def boundary_particles(scene: Scene, zones: OpenBoundaryZones) -> tuple:
+    """Initial (positions, velocities) of the inflow and outflow buffers and the spare
+    particles in their parking slots.  The buffers hold the inflow's velocity."""
+    dx, rows = scene.numerics.dx, lattice_rows(scene)
+    cols = np.arange(round(zones.buffer / dx)) + 0.5
+    xs = np.concatenate([zones.x_in - cols * dx, zones.x_out + cols * dx])
+    X, Y = np.meshgrid(xs, rows)
+    buf = np.stack([X.ravel(), Y.ravel()], axis=1)
+    u = np.interp(buf[:, 1], zones.profile_y, zones.profile_u)
+    rank = np.arange(pool_size(scene))
+    park = np.stack([zones.park_x + (rank // zones.park_rows + 0.5) * zones.park_spacing,
+                     zones.y_lo + (rank % zones.park_rows + 0.5) * zones.park_spacing], 1)
+    r = np.concatenate([buf, park])
+    v = np.zeros_like(r)
+    v[: len(buf), 0] = u
+    return r, v

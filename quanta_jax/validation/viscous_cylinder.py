@@ -1,0 +1,132 @@
+"""QUANTA's viscous cylinder at Re = 30 (``quanta_jax/scenes/cases/viscous_cylinder.toml``).
+
+A fixed disc of radius R = 0.1 m in a 0.77 x 0.57 m channel, uniform inflow U = 1 m/s,
+outflow on the right, periodic top and bottom.  Measured per frame: the drag coefficient
+C_d = F_x / (0.5 rho U^2 D) and lift coefficient from the fluid's force on the disc, and the
+share of the drag from each fluid force (pressure, viscosity; dummy coupling only).  The
+steady C_d is the mean over the last quarter of the run.
+
+Reference: the converged steady C_d of a Taylor-Hood finite-element solve of the same
+domain (``quanta_jax/validation/cylinder_reference.py``; the periodic row is symmetric, so
+free-slip walls at y = 0 and 0.57 are exact there), stored with its mesh study in
+``quanta_jax/validation/data/viscous_cylinder_reference.json``.
+"""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from quanta_jax.scenes.cases import load_case
+
+U, R, RHO = 1.0, 0.1, 1000.0
+GOAL = 0.05  # issue 5: the dummy coupling within 5 % of the reference
+COUPLINGS = ("dummy_particle_coupling", "momentum_exchange_coupling")
+REFERENCE = Path(__file__).parent / "data" / "viscous_cylinder_reference.json"
+STEADY_WINDOW = 0.25  # last fraction of the run averaged for the steady C_d
+
+
+def reference_cd() -> float:
+    """The converged finite-element C_d of the same domain."""
+    return float(json.loads(REFERENCE.read_text())["re30_channel"]["cd_converged"])
+
+
+def cylinder_scene(coupling="dummy_particle_coupling", dx=0.01, precision="float32",
+                   t_end=None):
+    """The bundled case with ``coupling`` (momentum exchange needs no wall model, so
+    'adami_walls' goes with the dummies) at spacing ``dx``."""
+    sc = load_case("viscous_cylinder")
+    effects = tuple(e for e in sc.effects if not e.endswith("_coupling")
+                    and (coupling == "dummy_particle_coupling" or e != "adami_walls"))
+    sc = sc.replace(effects=effects + (coupling,)).with_numerics(dx=dx, precision=precision)
+    return sc if t_end is None else sc.with_numerics(t_end=t_end)
+
+
+def drag_history(coupling="dummy_particle_coupling", dx=0.01, precision="float32",
+                 t_end=None) -> dict:
+    """Run the case; C_d, C_l and the drag shares per frame, the steady C_d, wall time."""
+    from quanta_jax.driver.run import run
+
+    sc = cylinder_scene(coupling, dx, precision, t_end)
+    t0 = time.perf_counter()
+    res = run(sc, progress=False, log=None)
+    wall = time.perf_counter() - t0
+    q = 0.5 * RHO * U * U * 2 * R
+    frames = res.frames[1:]
+    t = np.array([f["t"] for f in frames])
+    force = np.array([f["body_fluid_force"][0] for f in frames])
+    shares = {k[len("body_force_"):]: np.array([f[k][0, 0] for f in frames]) / q
+              for k in frames[0] if k.startswith("body_force_")}
+    late = t >= (1 - STEADY_WINDOW) * t[-1]
+    cd = force[:, 0] / q
+    kind = np.asarray(res.simulation.state.fluid.kind)
+    return {"t": t, "cd": cd, "cl": force[:, 1] / q, "shares": shares,
+            "cd_steady": float(cd[late].mean()), "cd_spread": float(np.ptp(cd[late])),
+            "shares_steady": {k: float(v[late].mean()) for k, v in shares.items()},
+            "particles": int(np.sum(kind == 0)), "steps": res.log["steps"], "wall_s": wall,
+            "D_over_dx": 2 * R / dx, "last": res.frames[-1]}
+
+
+def plot_drag(runs: dict, reference: float, out) -> None:
+    """C_d vs time of each run against the reference, and the accuracy-vs-time panel."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    for (coupling, _), h in runs.items():
+        label = f"{coupling.split('_')[0]}, D/dx = {h['D_over_dx']:.0f}"
+        a.plot(h["t"], h["cd"], label=label)
+        b.loglog(h["wall_s"], abs(h["cd_steady"] / reference - 1), "o" if
+                 coupling.startswith("dummy") else "s", label=label)
+    a.axhline(reference, color="k", ls="--", label=f"finite elements {reference:.3f}")
+    a.set_xlabel("t [s]")
+    a.set_ylabel("C_d")
+    a.set_ylim(0, 3 * reference)
+    a.legend(fontsize=8)
+    b.set_xlabel("wall time [s]")
+    b.set_ylabel("|C_d / C_d,ref - 1|")
+    b.axhline(GOAL, color="k", ls=":", label="goal 5 %")
+    b.legend(fontsize=8)
+    fig.suptitle("viscous cylinder, Re = 30, 0.77 x 0.57 m channel")
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+
+
+def validate_viscous_cylinder(tier="coarse", precision="float32",
+                              figure="docs/figures/viscous_cylinder_{tier}.png") -> bool:
+    """Both couplings against the finite-element C_d; the goal holds for the dummy coupling
+    at the finest spacing of the tier."""
+    dxs, t_end = {"coarse": ([0.02], 2.0), "full": ([0.01], 4.0),
+                  "study": ([0.02, 0.01], 4.0)}[tier]
+    ref = reference_cd()
+    print(f"viscous cylinder, Re = 30, {precision}, steady C_d = mean over the last "
+          f"{STEADY_WINDOW:.0%} of t = {t_end} s; finite-element reference {ref:.4f}")
+    print("| coupling | D/dx | particles | steps | C_d | spread | error | pressure share | "
+          "viscous share | wall [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    runs, ok = {}, True
+    for coupling in COUPLINGS:
+        for dx in dxs:
+            h = drag_history(coupling, dx, precision, t_end)
+            runs[coupling, dx] = h
+            sh = h["shares_steady"]
+            err = h["cd_steady"] / ref - 1
+            print(f"| {coupling} | {h['D_over_dx']:.0f} | {h['particles']} | {h['steps']} | "
+                  f"{h['cd_steady']:.4f} | {h['cd_spread']:.3f} | {100 * err:+.1f} % | "
+                  f"{sh.get('pressure', float('nan')):.3f} | "
+                  f"{sh.get('viscosity', float('nan')):.3f} | {h['wall_s']:.0f} |")
+            if coupling == COUPLINGS[0] and dx == dxs[-1]:
+                ok &= abs(err) < GOAL
+    print(f"goal (dummy coupling, D/dx = {2 * R / dxs[-1]:.0f}): within {GOAL:.0%} -> "
+          f"{'PASS' if ok else 'FAIL'}")
+    if figure:
+        path = Path(figure.format(tier=tier))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        plot_drag(runs, ref, path)
+        print(f"figure: {path}")
+    return ok
