@@ -22,6 +22,7 @@ import numpy as np
 
 from quanta_jax.core.discs import DiscKind
 from quanta_jax.scenes.cases import load_case
+from quanta_jax.validation.figures import error_vs_time
 
 BUOYANCY_GOAL = 0.02  # issue 5: within 2 % with the dummy-particle coupling
 RELEASE_GOAL = 0.05  # issue 5: a0 within 5 % with the dummy-particle coupling
@@ -123,8 +124,10 @@ def released_acceleration(coupling="dummy_particle_coupling", dx=0.02, s=2.0,
             "wall_s": wall}
 
 
-def validate_coupling(tier="full", precision="float32") -> bool:
-    """Buoyancy and added mass, both couplings; the goals hold for the dummy coupling."""
+def validate_coupling(tier="full", precision="float32",
+                      figure="docs/figures/submerged_cylinder_{tier}_{precision}.png") -> bool:
+    """Buoyancy and added mass, both couplings; the goals hold for the dummy coupling.
+    Also writes the buoyancy error against wall time of every run (``figure``)."""
     runs = {"coarse": [(0.6, 0.02)], "full": [(1.2, 0.02), (1.2, 0.01)],
             "study": [(0.6, 0.04), (0.6, 0.02), (1.2, 0.02), (1.2, 0.01)]}[tier]
     ok = True
@@ -133,10 +136,13 @@ def validate_coupling(tier="full", precision="float32") -> bool:
     print("| coupling | tank [m] | R/dx | particles | F_y / (rho g pi R^2) | wobble | "
           "a0 / (g (s-1)/(s+1)) | wall [s] |")
     print("|---|---|---|---|---|---|---|---|")
+    points = []
     for coupling in COUPLINGS:
         for tank, dx in runs:
             b = buoyancy(coupling, dx, precision, tank)
             r = released_acceleration(coupling, dx, 2.0, precision, settled=b, tank=tank)
+            points.append((f"{coupling.split('_')[0]} {tank} m R/dx {b['R_over_dx']:.0f}",
+                           b["wall_s"], 100 * (b["ratio"] - 1)))
             print(f"| {coupling} | {tank} | {b['R_over_dx']:.0f} | {b['particles']} | "
                   f"{b['ratio']:.4f} | {b['wobble']:.4f} | {r['a0'] / r['exact']:.4f} | "
                   f"{b['wall_s'] + r['wall_s']:.0f} |")
@@ -144,6 +150,11 @@ def validate_coupling(tier="full", precision="float32") -> bool:
                 ok &= b["error"] < BUOYANCY_GOAL and r["error"] < RELEASE_GOAL
     print(f"goals (dummy coupling, finest): buoyancy within {BUOYANCY_GOAL:.0%}, a0 within "
           f"{RELEASE_GOAL:.0%} -> {'PASS' if ok else 'FAIL'}")
+    if figure:
+        path = error_vs_time(points, figure.format(tier=tier, precision=precision),
+                             f"submerged cylinder, buoyancy error vs cost ({precision})",
+                             "|F_y / (rho g pi R^2) - 1| [%]")
+        print(f"figure: {path}")
     if tier != "coarse":
         b = breaking_plate(precision)
         fine = (b["finite"] and b["min_mass_in_tank"] == 1.0 and b["broken_tension"]
