@@ -43,9 +43,8 @@ Fornberg 1980, J. Fluid Mech. 98:819-855, C_d 2.00 and 1.50, L/D 0.91 and 2.24).
 square of side W raises C_d by about 2.5 % at W = 40 D and a few 0.1 % at 80 D: the viscous
 far field decays slowly at these Re.
 
-Run ``python -m quanta_jax.validation.cylinder_reference`` (about 10-25 minutes on 2 cores,
-mostly the n_circle 256 level) to
-rewrite ``data/viscous_cylinder_reference.json``.
+Run ``python -m quanta_jax.validation.cylinder_reference`` to rewrite
+``data/viscous_cylinder_reference.json`` (10-25 minutes on 2 cores, mostly n_circle 256).
 """
 from __future__ import annotations
 
