@@ -272,6 +272,16 @@ def steady_cylinder_drag(box=CHANNEL["box"], centre=CHANNEL["centre"], radius=CH
     fx = -rho * r_u[cyl.all("u^1")].sum()
     fy = -rho * r_u[cyl.all("u^2")].sum()
     q_dyn = 0.5 * rho * U ** 2 * diameter
+    # pressure part of the drag, int p n_x ds (n the fluid's outward normal: into the body;
+    # p here is kinematic, p / rho); the rest is the viscous (skin-friction) part
+    facets = skfem.FacetBasis(mesh, skfem.ElementTriP1(), facets=mesh.boundaries["cylinder"],
+                              intorder=4)
+
+    @skfem.Functional
+    def pressure_x(w):
+        return w["p"] * w.n[0]
+
+    fx_p = rho * pressure_x.assemble(facets, p=facets.interpolate(x[nu_dofs:]))
 
     # wake: first sign change of u on the centreline behind the rear stagnation point
     xc, yc = centre
@@ -291,7 +301,8 @@ def steady_cylinder_drag(box=CHANNEL["box"], centre=CHANNEL["centre"], radius=CH
         x0 = xs[k - 1] - u_line[k - 1] * (xs[k] - xs[k - 1]) / (u_line[k] - u_line[k - 1])
         wake = (x0 - (xc + radius)) / diameter
 
-    return dict(cd=float(fx / q_dyn), cl=float(fy / q_dyn), wake_length_over_d=float(wake),
+    return dict(cd=float(fx / q_dyn), cl=float(fy / q_dyn), cd_pressure=float(fx_p / q_dyn),
+                wake_length_over_d=float(wake),
                 n_dofs=int(nu_dofs + np_dofs), n_triangles=int(mesh.nelements),
                 fx_n_per_m=float(fx), fy_n_per_m=float(fy), picard_steps=n_picard,
                 newton_steps=n_newton, wall_s=round(time.perf_counter() - t_start, 2))
@@ -321,6 +332,19 @@ def _unbounded_check(re, width_d, n_circle, lateral="slip"):
                                 # far field 1 D per edge (2 D in the larger square)
                                 h_max_over_h0=n_circle / np.pi * max(1.0, width_d / 40.0),
                                 wake_length=1.0)
+
+
+def add_pressure_split(n_circle=128, out=DATA_FILE):
+    """Add the pressure part of the channel C_d (level ``n_circle``) to an existing data
+    file (one solve instead of the whole study)."""
+    nu = CHANNEL["U"] * 2.0 * CHANNEL["radius"] / RE_CHANNEL
+    res = steady_cylinder_drag(**CHANNEL, nu=nu, n_circle=n_circle)
+    data = json.loads(Path(out).read_text())
+    data["channel"]["cd_pressure"] = res["cd_pressure"]
+    data["channel"]["cd_pressure_n_circle"] = n_circle
+    Path(out).write_text(json.dumps(data, indent=1) + "\n")
+    print(f"C_d {res['cd']:.6f} = pressure {res['cd_pressure']:.6f} + viscous "
+          f"{res['cd'] - res['cd_pressure']:.6f} (n_circle {n_circle})")
 
 
 def main(levels=(32, 64, 128, 256), out=DATA_FILE):
@@ -381,6 +405,7 @@ def main(levels=(32, 64, 128, 256), out=DATA_FILE):
             "cd_finest_minus_previous": study[-1]["cd"] - study[-2]["cd"],
             "cl_finest": study[-1]["cl"],
             "wake_length_over_d": study[-1]["wake_length_over_d"],
+            "cd_pressure": study[-1]["cd_pressure"],
             "sensitivity_at_n_circle": n_sens,
             "sensitivity": sens,
         },

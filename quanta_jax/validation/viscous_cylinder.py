@@ -30,7 +30,7 @@ STEADY_WINDOW = 0.25  # last fraction of the run averaged for the steady C_d
 
 def reference_cd() -> float:
     """The converged finite-element C_d of the same domain."""
-    return float(json.loads(REFERENCE.read_text())["re30_channel"]["cd_converged"])
+    return float(json.loads(REFERENCE.read_text())["channel"]["cd_converged"])
 
 
 def cylinder_scene(coupling="dummy_particle_coupling", dx=0.01, precision="float32",
