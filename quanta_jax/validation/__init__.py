@@ -10,6 +10,7 @@ from quanta_jax.validation.compression import validate_compression
 from quanta_jax.validation.coupling import validate_coupling
 from quanta_jax.validation.dam_break import validate_dam_break
 from quanta_jax.validation.energy import validate_energy
+from quanta_jax.validation.floating import validate_floating
 from quanta_jax.validation.gas_cylinder import validate_gas_cylinder
 from quanta_jax.validation.hydrostatic import validate_hydrostatic
 from quanta_jax.validation.impact import validate_impact
@@ -37,4 +38,5 @@ VALIDATIONS = {
     "coupling": validate_coupling,
     "gas_cylinder": validate_gas_cylinder,
     "viscous_cylinder": validate_viscous_cylinder,
+    "floating": validate_floating,
 }
