@@ -189,7 +189,7 @@ class OpenBoundary:
     buffer (right of the domain) keeps the velocity of what enters it and imposes the
     density at ``outflow_pressure`` [Pa] (liquids: default the background pressure; gases:
     without it the density is frozen, as a supersonic outflow needs).  ``pool`` spare
-    particles (default: two lattice columns) wait in a parking lattice beyond the outflow
+    particles (default: four lattice columns) wait in a parking lattice beyond the outflow
     to be spawned at the inflow.  The fluid groups fill the domain itself.
     """
 

@@ -17,6 +17,10 @@ from quanta_jax.scenes.geometry import cells
 from quanta_jax.scenes.model import Scene
 
 PARKING_MARGIN = 1.1  # parking slots this many neighbour ranges apart: no pairs
+# default spare particles, in lattice columns: the start-up of the viscous cylinder (Re 30,
+# c0 = 20 U) took in 0.7 columns more than it let out at a background pressure of 1e4 Pa,
+# more than 2 at 500 Pa
+POOL_COLUMNS = 4
 
 
 def lattice_rows(scene: Scene) -> np.ndarray:
@@ -80,7 +84,7 @@ def open_boundary_zones(scene: Scene) -> OpenBoundaryZones:
 
 def pool_size(scene: Scene) -> int:
     ob = scene.open_boundary
-    return ob.pool if ob.pool is not None else 2 * len(lattice_rows(scene))
+    return ob.pool if ob.pool is not None else POOL_COLUMNS * len(lattice_rows(scene))
 
 
 def run_domain_x(zones: OpenBoundaryZones) -> tuple:

@@ -62,7 +62,9 @@ def drag_history(coupling="dummy_particle_coupling", dx=0.01, precision="float32
     late = t >= (1 - STEADY_WINDOW) * t[-1]
     cd = force[:, 0] / q
     kind = np.asarray(res.simulation.state.fluid.kind)
-    return {"t": t, "cd": cd, "cl": force[:, 1] / q, "shares": shares,
+    r0 = res.frames[0]["r"]
+    interior = int(np.sum((kind == 0) & (r0[:, 0] >= 0.0) & (r0[:, 0] <= 0.77)))
+    return {"t": t, "cd": cd, "kind": kind, "interior_start": interior, "cl": force[:, 1] / q, "shares": shares,
             "cd_steady": float(cd[late].mean()), "cd_spread": float(np.ptp(cd[late])),
             "shares_steady": {k: float(v[late].mean()) for k, v in shares.items()},
             "particles": int(np.sum(kind == 0)), "steps": res.log["steps"], "wall_s": wall,
@@ -101,8 +103,9 @@ def validate_viscous_cylinder(tier="coarse", precision="float32",
                               figure="docs/figures/viscous_cylinder_{tier}.png") -> bool:
     """Both couplings against the finite-element C_d; the goal holds for the dummy coupling
     at the finest spacing of the tier."""
-    dxs, t_end = {"coarse": ([0.02], 2.0), "full": ([0.01], 4.0),
-                  "study": ([0.02, 0.01], 4.0)}[tier]
+    # C_d is steady after ~1 s (5 D / U); 0.01 is the coarsest spacing dividing the channel
+    dxs, t_end = {"coarse": ([0.01], 1.0), "full": ([0.01], 2.0),
+                  "study": ([0.01, 0.005], 2.0)}[tier]
     ref = reference_cd()
     print(f"viscous cylinder, Re = 30, {precision}, steady C_d = mean over the last "
           f"{STEADY_WINDOW:.0%} of t = {t_end} s; finite-element reference {ref:.4f}")
