@@ -64,7 +64,8 @@ def drag_history(coupling="dummy_particle_coupling", dx=0.01, precision="float32
     kind = np.asarray(res.simulation.state.fluid.kind)
     r0 = res.frames[0]["r"]
     interior = int(np.sum((kind == 0) & (r0[:, 0] >= 0.0) & (r0[:, 0] <= 0.77)))
-    return {"t": t, "cd": cd, "kind": kind, "interior_start": interior, "cl": force[:, 1] / q, "shares": shares,
+    return {"t": t, "cd": cd, "kind": kind, "interior_start": interior,
+            "cl": force[:, 1] / q, "shares": shares,
             "cd_steady": float(cd[late].mean()), "cd_spread": float(np.ptp(cd[late])),
             "shares_steady": {k: float(v[late].mean()) for k, v in shares.items()},
             "particles": int(np.sum(kind == 0)), "steps": res.log["steps"], "wall_s": wall,
