@@ -66,7 +66,7 @@ def drag_history(coupling="dummy_particle_coupling", dx=0.01, precision="float32
     interior = int(np.sum((kind == 0) & (r0[:, 0] >= 0.0) & (r0[:, 0] <= 0.77)))
     return {"t": t, "cd": cd, "kind": kind, "interior_start": interior,
             "cl": force[:, 1] / q, "shares": shares,
-            "cd_steady": float(cd[late].mean()), "cd_spread": float(np.ptp(cd[late])),
+            "cd_steady": float(cd[late].mean()), "cd_std": float(np.std(cd[late])),
             "shares_steady": {k: float(v[late].mean()) for k, v in shares.items()},
             "particles": int(np.sum(kind == 0)), "steps": res.log["steps"], "wall_s": wall,
             "D_over_dx": 2 * R / dx, "last": res.frames[-1]}
@@ -110,7 +110,7 @@ def validate_viscous_cylinder(tier="coarse", precision="float32",
     ref = reference_cd()
     print(f"viscous cylinder, Re = 30, {precision}, steady C_d = mean over the last "
           f"{STEADY_WINDOW:.0%} of t = {t_end} s; finite-element reference {ref:.4f}")
-    print("| coupling | D/dx | particles | steps | C_d | spread | error | pressure share | "
+    print("| coupling | D/dx | particles | steps | C_d | std | error | pressure share | "
           "viscous share | wall [s] |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     runs, ok = {}, True
@@ -121,7 +121,7 @@ def validate_viscous_cylinder(tier="coarse", precision="float32",
             sh = h["shares_steady"]
             err = h["cd_steady"] / ref - 1
             print(f"| {coupling} | {h['D_over_dx']:.0f} | {h['particles']} | {h['steps']} | "
-                  f"{h['cd_steady']:.4f} | {h['cd_spread']:.3f} | {100 * err:+.1f} % | "
+                  f"{h['cd_steady']:.4f} | {h['cd_std']:.3f} | {100 * err:+.1f} % | "
                   f"{sh.get('pressure', float('nan')):.3f} | "
                   f"{sh.get('viscosity', float('nan')):.3f} | {h['wall_s']:.0f} |")
             if coupling == COUPLINGS[0] and dx == dxs[-1]:
