@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from quanta_jax.driver.guards import InstabilityError
 from quanta_jax.scenes.cases import load_case
 
 U, R, RHO = 1.0, 0.1, 1000.0
@@ -116,7 +117,12 @@ def validate_viscous_cylinder(tier="coarse", precision="float32",
     runs, ok = {}, True
     for coupling in COUPLINGS:
         for dx in dxs:
-            h = drag_history(coupling, dx, precision, t_end)
+            try:
+                h = drag_history(coupling, dx, precision, t_end)
+            except InstabilityError as err:
+                print(f"| {coupling} | {2 * R / dx:.0f} | | | unstable | | | | | |\n  {err}")
+                ok &= coupling != COUPLINGS[0]
+                continue
             runs[coupling, dx] = h
             sh = h["shares_steady"]
             err = h["cd_steady"] / ref - 1

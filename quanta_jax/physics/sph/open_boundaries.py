@@ -142,8 +142,8 @@ def recycle(zones: OpenBoundaryZones, r_old, state):
                material=jnp.where(spawned, zones.material, state.material),
                dv=jnp.where(reset[:, None], 0.0, state.dv),
                drho=jnp.where(reset, 0.0, state.drho),
-               unplaced=state.unplaced + jnp.sum(crossed) - jnp.sum(pair)
-               + jnp.sum(stay & ~fits))
+               unplaced=(state.unplaced + jnp.sum(crossed) - jnp.sum(pair)
+                         + jnp.sum(stay & ~fits)).astype(state.unplaced.dtype))
     if state.e is not None:
         out["e"] = jnp.where(spawned, zones.energy, state.e)
     if state.de is not None:
