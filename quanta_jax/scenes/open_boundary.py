@@ -102,9 +102,7 @@ def boundary_particles(scene: Scene, zones: OpenBoundaryZones) -> tuple:
     X, Y = np.meshgrid(xs, rows)
     buf = np.stack([X.ravel(), Y.ravel()], axis=1)
     u = np.interp(buf[:, 1], zones.profile_y, zones.profile_u)
-    rank = np.arange(pool_size(scene))
-    park = np.stack([zones.park_x + (rank // zones.park_rows + 0.5) * zones.park_spacing,
-                     zones.y_lo + (rank % zones.park_rows + 0.5) * zones.park_spacing], 1)
+    park = np.stack(zones.slot_xy(np.arange(pool_size(scene))), axis=1)
     r = np.concatenate([buf, park])
     v = np.zeros_like(r)
     v[: len(buf), 0] = u

@@ -63,8 +63,8 @@ def drag_history(coupling="dummy_particle_coupling", dx=0.01, precision="float32
     late = t >= (1 - STEADY_WINDOW) * t[-1]
     cd = force[:, 0] / q
     kind = np.asarray(res.simulation.state.fluid.kind)
-    r0 = res.frames[0]["r"]
-    interior = int(np.sum((kind == 0) & (r0[:, 0] >= 0.0) & (r0[:, 0] <= 0.77)))
+    r0, (x_in, _), (x_out, _) = res.frames[0]["r"], sc.domain.lo, sc.domain.hi
+    interior = int(np.sum((kind == 0) & (r0[:, 0] >= x_in) & (r0[:, 0] <= x_out)))
     return {"t": t, "cd": cd, "kind": kind, "interior_start": interior,
             "cl": force[:, 1] / q, "shares": shares,
             "cd_steady": float(cd[late].mean()), "cd_std": float(np.std(cd[late])),

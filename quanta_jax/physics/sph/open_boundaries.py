@@ -73,12 +73,11 @@ class OpenBoundaryZones:
         u = jnp.interp(y, ys, us)
         return jnp.stack([u, jnp.zeros_like(u)], axis=-1)
 
-    def slot_positions(self, rank, dtype):
-        """Parking position of the spare particle of ``rank`` (0, 1, ...)."""
+    def slot_xy(self, rank):
+        """Parking (x, y) of the spare particle of ``rank`` (0, 1, ...); numpy or jax."""
         col, row = rank // self.park_rows, rank % self.park_rows
         s = self.park_spacing
-        return jnp.stack([self.park_x + (col + 0.5) * s, self.y_lo + (row + 0.5) * s],
-                         axis=-1).astype(dtype)
+        return self.park_x + (col + 0.5) * s, self.y_lo + (row + 0.5) * s
 
 
 def interior(zones: OpenBoundaryZones, r):
@@ -127,7 +126,8 @@ def recycle(zones: OpenBoundaryZones, r_old, state):
     stay = pool & ~spawned
     rank = jnp.cumsum(stay) - 1
     fits = stay & (rank < zones.park_slots)
-    r = jnp.where(fits[:, None], zones.slot_positions(rank, state.r.dtype), state.r)
+    slots = jnp.stack(zones.slot_xy(rank), axis=-1).astype(state.r.dtype)
+    r = jnp.where(fits[:, None], slots, state.r)
     r = r.at[dst].set(spawn_r, mode="drop")
     v = jnp.where(fits[:, None], 0.0, state.v)
     v = v.at[dst].set(zones.inflow_velocity(spawn_r[:, 1]), mode="drop")
