@@ -6,8 +6,13 @@ Prints ms/step and particle-updates per second for
   * lean: a jitted pair sum of pressure + continuity over a fixed edge list (no neighbour
     update, no walls), 10 000 particles, float32 -- the floor any full step is measured against;
   * cavity: the full step (continuity, Tait pressure, laminar viscosity, Adami walls with a
-    moving lid, neighbour list with skin) on a 50 x 50 lid-driven cavity (Re = 100 set-up);
-  * poiseuille: the bundled case (40 across).
+    moving lid, neighbour list with skin) on a 50 x 50 lid-driven cavity (Re = 100 set-up),
+    timed after one L/U of flow (from rest the particles barely move and the neighbour list
+    is almost never rebuilt, which flatters the step);
+  * poiseuille: the bundled case (40 across), timed from its start.
+
+Every timed chunk is checked for neighbour-list overflow: an overflowed chunk holds its
+state (the run loop would redo it), so timing it would measure nothing.
 """
 from __future__ import annotations
 
@@ -18,7 +23,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from quanta_jax.driver.run import make_chunk
+from quanta_jax.driver.run import _overflowed, make_chunk, reallocate
 from quanta_jax.driver.simulation import prepare
 from quanta_jax.physics.sph.kernels import CUBIC_SPLINE
 from quanta_jax.scenes.cases import load_case
@@ -40,7 +45,20 @@ def cavity_scene(n=50):
         numerics=Numerics(dx=dx, t_end=1.0, output_every=1.0))
 
 
-def time_chunk(sim, steps, repeats=3):
+def develop(sim, t_flow):
+    """Advance ``sim`` by ``t_flow`` seconds (outside the timing) so the flow is developed;
+    an overflowing list is reallocated and the stretch redone, as the run loop does."""
+    sim.chunk_steps = max(1, round(t_flow / sim.dt))
+    chunk = make_chunk(sim)
+    state, nbrs = chunk(sim.state, sim.nbrs, sim.params)
+    while bool(nbrs.did_buffer_overflow):
+        sim.nbrs = reallocate(sim, sim.state, state, sim.nbrs.idx.shape[1])
+        state, nbrs = chunk(sim.state, sim.nbrs, sim.params)
+    sim.state, sim.nbrs = state, nbrs
+
+
+def time_chunk(sim, steps, repeats=5):
+    """Best wall time per step over ``repeats`` chunks of ``steps`` steps."""
     sim.chunk_steps = steps
     chunk = make_chunk(sim)
     s, nb = chunk(sim.state, sim.nbrs, sim.params)
@@ -51,6 +69,8 @@ def time_chunk(sim, steps, repeats=3):
         s, nb = chunk(s, nb, sim.params)
         jax.block_until_ready(s.r)
         best = min(best, (time.perf_counter() - t) / steps)
+        if _overflowed(nb):
+            raise RuntimeError(f"{sim.scene.name}: neighbour list overflowed in a timed chunk")
     return best
 
 
@@ -104,9 +124,11 @@ def main():
         rows.append(("lean pair sum (p + continuity)", n, dt))
     except ImportError:
         print("(scipy not installed: lean baseline skipped)")
-    for name, scene in (("cavity 50x50 full step", cavity_scene()),
-                        ("poiseuille 40 across full step", load_case("poiseuille"))):
+    for name, scene, t_flow in (("cavity 50x50 full step", cavity_scene(), 1.0),
+                                ("poiseuille 40 across full step", load_case("poiseuille"), 0)):
         sim = prepare(scene)
+        if t_flow:
+            develop(sim, t_flow)
         rows.append((name, sim.state.n, time_chunk(sim, a.steps)))
     print(f"{'case':34s} {'particles':>9} {'ms/step':>9} {'particle-updates/s':>19}")
     for name, n, dt in rows:

@@ -49,7 +49,9 @@ def test_dam_break_no_particle_beyond_a_wall(dam_break):
 
 @pytest.fixture(scope="module")
 def long_tank():
-    res = run(hydrostatic_scene(0.05, t_end=10.0), progress=False, log=None)
+    # 30 s = 316 sound-crossing times: the kinetic energy peaks near t = 10 s (1.5e-5 M g H,
+    # a transient slosh after the ramp) and has decayed 50x by the last third
+    res = run(hydrostatic_scene(0.05, t_end=30.0), progress=False, log=None)
     return hydrostatic_errors(res) | kinetic_energy_and_drift(res)
 
 
@@ -65,9 +67,9 @@ def test_long_hydrostatic_tank_bounded_and_no_drift(long_tank):
     assert e["time_averaged_bin_error"] <= GOAL
 
 
-@pytest.mark.xfail(strict=True, reason="measured: the max kinetic energy of the last third "
-                   "of t = 2..10 s is 11x that of the first third (1.5e-5 vs 1.3e-6 M g H)")
 def test_long_hydrostatic_tank_kinetic_energy_does_not_grow(long_tank):
+    # to t = 10 s alone it looked like growth (last third 11x the first); over 316 crossings
+    # the last third's maximum is 2.8e-7 against 1.5e-5 in the first (measured, float32)
     assert long_tank["ke_last_third"] <= 2.0 * long_tank["ke_first_third"]
 
 

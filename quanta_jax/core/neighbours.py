@@ -37,8 +37,10 @@ def neighbour_list(domain: Domain, cutoff: float, skin: float,
     origin = jnp.array([lo - p for lo, p in zip(domain.lo, pad)])
     box = jnp.array([L + 2 * p for L, p in zip(domain.length, pad)])
     disp, _ = space.periodic(box)
+    # jax-md lists pairs within r_cutoff + dr_threshold and rebuilds once a particle has
+    # moved dr_threshold / 2: the Verlet skin is dr_threshold, not part of r_cutoff
     fn = partition.neighbor_list(
-        disp, box, cutoff + skin, dr_threshold=skin,
+        disp, box, cutoff, dr_threshold=skin,
         capacity_multiplier=capacity_multiplier,
         format=partition.NeighborListFormat.OrderedSparse,
     )

@@ -13,6 +13,7 @@ free-slip walls at y = 0 and 0.57 are exact there), stored with its mesh study i
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -45,12 +46,36 @@ def cylinder_scene(coupling="dummy_particle_coupling", dx=0.01, precision="float
     return sc if t_end is None else sc.with_numerics(t_end=t_end)
 
 
+def wide_box_scene(re: float, d_over_dx: float, width_d: float = 20.0,
+                   length_d: float = 20.0, upstream_d: float = 7.0, t_end: float = 4.0,
+                   precision="float32"):
+    """The same cylinder (D = 0.2 m, U = 1 m/s) at Reynolds number ``re`` in a periodic
+    row of pitch ``width_d`` D: a channel ``length_d`` D long with the centre ``upstream_d``
+    D behind the inflow, for comparison with the unbounded cylinder (Dennis & Chang 1970;
+    issue 5 asks for a lateral size of at least 20 D).  Everything else as the bundled
+    case: dummy coupling, delta-SPH, particle shifting, c0 = 20 U."""
+    sc = cylinder_scene(precision=precision, t_end=t_end)
+    D, (L, W) = 2 * R, (length_d * 2 * R, width_d * 2 * R)
+    mat = dataclasses.replace(sc.materials[0], viscosity=U * D / re)
+    fluid = dataclasses.replace(sc.groups[0], box=((0.0, 0.0), (L, W)))
+    disc = dataclasses.replace(sc.discs[0], positions=((upstream_d * D, W / 2),))
+    return sc.replace(name=f"wide_cylinder_re{re:g}_{d_over_dx:g}", materials=(mat,),
+                      groups=(fluid,), discs=(disc,),
+                      domain=dataclasses.replace(sc.domain, hi=(L, W))).with_numerics(
+        dx=D / d_over_dx, output_every=0.1)
+
+
 def drag_history(coupling="dummy_particle_coupling", dx=0.01, precision="float32",
                  t_end=None) -> dict:
     """Run the case; C_d, C_l and the drag shares per frame, the steady C_d, wall time."""
+    return scene_drag_history(cylinder_scene(coupling, dx, precision, t_end))
+
+
+def scene_drag_history(sc) -> dict:
+    """:func:`drag_history` of any cylinder scene (one fixed disc of radius R, inflow U)."""
     from quanta_jax.driver.run import run
 
-    sc = cylinder_scene(coupling, dx, precision, t_end)
+    dx = sc.numerics.dx
     t0 = time.perf_counter()
     res = run(sc, progress=False, log=None)
     wall = time.perf_counter() - t0
