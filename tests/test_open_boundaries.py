@@ -158,3 +158,28 @@ def test_viscous_cylinder_coarse_tier_runs_stably_against_the_fe_reference():
     late = h["t"] >= 0.25
     assert np.abs(h["cl"][late]).mean() < 0.1 * reference_cd()
     assert abs(h["cd"][late].mean() / reference_cd() - 1) < 0.35
+
+
+def test_wide_box_cylinder_coarse_tier():
+    """The Re = 20 cylinder in a 20 D x 20 D periodic row (issue 5's large box), D/dx = 4,
+    1 s = 5 D/U: finite, the interior keeps its particle count within 4 %, and the mean drag
+    over the second half is within 25 % of the finite-element C_d of the same box (2.223;
+    the full tier, D/dx = 5 to 20 D/U, is in docs/validation.md)."""
+    from quanta_jax.validation.viscous_cylinder import (
+        WIDE_TIERS,
+        scene_drag_history,
+        wide_box_reference_cd,
+        wide_box_scene,
+    )
+
+    d_over_dx, t_end = WIDE_TIERS["coarse"]
+    h = scene_drag_history(wide_box_scene(20, d_over_dx, t_end=t_end))
+    last = h["last"]
+    assert np.isfinite(last["r"]).all() and np.isfinite(h["cd"]).all()
+    L = 20 * 0.2
+    inside = (last["r"][:, 0] >= 0.0) & (last["r"][:, 0] <= L) & (last["active"] == 1)
+    fluid = np.asarray(h["kind"]) == 0
+    start = h["interior_start"]
+    assert abs(int((inside & fluid).sum()) - start) <= 0.04 * start
+    late = h["t"] >= 0.5 * t_end
+    assert abs(h["cd"][late].mean() / wide_box_reference_cd(20) - 1) < 0.25

@@ -18,7 +18,10 @@ from quanta_jax.validation.lac_du_bonnet import validate_lac_du_bonnet
 from quanta_jax.validation.lock_exchange import validate_lock_exchange
 from quanta_jax.validation.poiseuille import validate_poiseuille, validate_poiseuille_quanta
 from quanta_jax.validation.sod import validate_sod
-from quanta_jax.validation.viscous_cylinder import validate_viscous_cylinder
+from quanta_jax.validation.viscous_cylinder import (
+    validate_viscous_cylinder,
+    validate_wide_cylinder,
+)
 
 VALIDATIONS = {
     "poiseuille": validate_poiseuille,
@@ -38,5 +41,6 @@ VALIDATIONS = {
     "coupling": validate_coupling,
     "gas_cylinder": validate_gas_cylinder,
     "viscous_cylinder": validate_viscous_cylinder,
+    "wide_cylinder": validate_wide_cylinder,
     "floating": validate_floating,
 }

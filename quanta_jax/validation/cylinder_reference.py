@@ -334,6 +334,30 @@ def _unbounded_check(re, width_d, n_circle, lateral="slip"):
                                 wake_length=1.0)
 
 
+def add_wide_box(box_d=(20.0, 20.0), upstream_d=7.0, n_circle=64, res=(20, 40),
+                 out=DATA_FILE):
+    """Add the steady C_d of the SPH wide-box cylinder (``viscous_cylinder.wide_box_scene``:
+    D = 0.2 m, a channel ``box_d`` D with the centre ``upstream_d`` D behind the inlet, slip
+    walls = periodic row) at each Reynolds number of ``res`` to an existing data file."""
+    D = 0.2
+    (L, W) = (box_d[0] * D, box_d[1] * D)
+    data = json.loads(Path(out).read_text())
+    runs = {}
+    for re in res:
+        r = steady_cylinder_drag(box=((0.0, 0.0), (L, W)), centre=(upstream_d * D, W / 2),
+                                 radius=D / 2, U=1.0, nu=D / re, lateral="slip",
+                                 n_circle=n_circle, grading=2.0,
+                                 h_max_over_h0=n_circle / np.pi, wake_length=1.0)
+        runs[f"re{re}"] = r
+        print(f"wide box Re {re}: C_d {r['cd']:.4f}  L/D {r['wake_length_over_d']:.3f}  "
+              f"{r['wall_s']} s", flush=True)
+    data["wide_box"] = {"settings": dict(box_d=list(box_d), upstream_d=upstream_d, D=D,
+                                         n_circle=n_circle, lateral="slip (= periodic row)"),
+                        "runs": runs}
+    Path(out).write_text(json.dumps(data, indent=1) + "\n")
+    return runs
+
+
 def add_pressure_split(n_circle=128, out=DATA_FILE):
     """Add the pressure part of the channel C_d (level ``n_circle``) to an existing data
     file (one solve instead of the whole study)."""

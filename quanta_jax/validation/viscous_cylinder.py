@@ -30,6 +30,12 @@ REFERENCE = Path(__file__).parent / "data" / "viscous_cylinder_reference.json"
 STEADY_WINDOW = 0.25  # last fraction of the run averaged for the steady C_d
 
 
+# Dennis & Chang 1970, the unbounded cylinder (values in the reference data file)
+UNBOUNDED_CD = {20: 2.045, 40: 1.522}
+# wide box: (D/dx, t_end [s]); the full tier runs 20 D/U
+WIDE_TIERS = {"coarse": (4.0, 1.0), "full": (5.0, 4.0), "study": (8.0, 4.0)}
+
+
 def reference_cd() -> float:
     """The converged finite-element C_d of the same domain."""
     return float(json.loads(REFERENCE.read_text())["channel"]["cd_converged"])
@@ -63,6 +69,11 @@ def wide_box_scene(re: float, d_over_dx: float, width_d: float = 20.0,
                       groups=(fluid,), discs=(disc,),
                       domain=dataclasses.replace(sc.domain, hi=(L, W))).with_numerics(
         dx=D / d_over_dx, output_every=0.1)
+
+
+def wide_box_reference_cd(re: int) -> float:
+    """Finite-element C_d of :func:`wide_box_scene`'s domain at ``re`` (20 or 40)."""
+    return float(json.loads(REFERENCE.read_text())["wide_box"]["runs"][f"re{re}"]["cd"])
 
 
 def drag_history(coupling="dummy_particle_coupling", dx=0.01, precision="float32",
@@ -164,4 +175,30 @@ def validate_viscous_cylinder(tier="coarse", precision="float32",
         path.parent.mkdir(parents=True, exist_ok=True)
         plot_drag(runs, ref, path)
         print(f"figure: {path}")
+    return ok
+
+
+def validate_wide_cylinder(tier="full", precision="float32") -> bool:
+    """Re = 20 and 40 in a periodic row of pitch 20 D (:func:`wide_box_scene`), dummy
+    coupling, against the finite-element C_d of the same box and the unbounded values of
+    Dennis & Chang 1970.  Pass: finite, C_d(20) > C_d(40), each within 10 % of the
+    finite-element value (no goal is set by the issue; this is the band we measured in)."""
+    d_over_dx, t_end = WIDE_TIERS[tier]
+    print(f"cylinder in a 20 D x 20 D periodic row, D/dx = {d_over_dx:g}, t = {t_end} s "
+          f"({t_end * U / (2 * R):g} D/U), {precision}; steady C_d = mean over the last "
+          f"{STEADY_WINDOW:.0%}")
+    print("| Re | particles | steps | C_d | std | FE, same box | error | Dennis & Chang 1970 "
+          "(unbounded) | wall [s] |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    cds, ok = {}, True
+    for re in (20, 40):
+        h = scene_drag_history(wide_box_scene(re, d_over_dx, t_end=t_end, precision=precision))
+        fe, cd = wide_box_reference_cd(re), h["cd_steady"]
+        cds[re] = cd
+        ok &= bool(np.isfinite(h["cd"]).all()) and abs(cd / fe - 1) < 0.10
+        print(f"| {re} | {h['particles']} | {h['steps']} | {cd:.3f} | {h['cd_std']:.3f} | "
+              f"{fe:.3f} | {100 * (cd / fe - 1):+.1f} % | {UNBOUNDED_CD[re]} "
+              f"({100 * (cd / UNBOUNDED_CD[re] - 1):+.1f} %) | {h['wall_s']:.0f} |")
+    ok &= cds[20] > cds[40]
+    print(f"finite, C_d(20) > C_d(40), within 10 % of the FE values: {'PASS' if ok else 'FAIL'}")
     return ok
