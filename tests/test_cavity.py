@@ -48,9 +48,11 @@ def test_shepard_interpolation_is_exact_for_a_constant_field():
 
 
 def test_cavity_re100_coarse():
-    # measured (float32, 20 x 20, t = 10 L/U, delta-SPH): mean 0.0267 U, max 0.149 U
-    # (without delta-SPH: 0.038 / 0.175)
-    row = run_cavity(100, 20, t_end=10.0)
+    # 20 x 20 is noisy: in float32 the last frame's mean error was 0.027 U or 0.041 U
+    # depending only on the order of the pair sums (float64: 0.0319 U with either order).
+    # So: float64, profiles averaged over t = 8, 9, 10 L/U; measured mean 0.0309 U, max
+    # 0.149 U (delta-SPH; the goal, 0.02 U, is for 30 x 30 and up, docs/validation.md)
+    row = run_cavity(100, 20, t_end=10.0, precision="float64", average=3)
     assert row["fluid"] == 400
     assert row["mean"] <= 0.032, row["mean"]
     assert row["max"] <= 0.18, row["max"]

@@ -120,9 +120,10 @@ def profile_errors(u, v, re):
 
 
 def run_cavity(re=100, n_across=50, kernel="cubic_spline", precision="float32", t_end=None,
-               effects=None, log=None):
-    """Run one cavity; returns a row: errors at the last frame, the change since the frame
-    before (steady-state check), particles, steps, dt, wall time."""
+               effects=None, log=None, average=1):
+    """Run one cavity; returns a row: errors of the profiles averaged over the last
+    ``average`` frames (1: the last frame), the change between the last two frames
+    (steady-state check), particles, steps, dt, wall time."""
     from quanta_jax.driver.run import run
 
     sc = cavity_scene(re, n_across, kernel, precision, t_end, effects)
@@ -133,6 +134,8 @@ def run_cavity(re=100, n_across=50, kernel="cubic_spline", precision="float32", 
     u, v = centreline_profiles(res.frames[-1], sc, kind)
     u_prev, v_prev = centreline_profiles(res.frames[-2], sc, kind)
     change = float(max(np.abs(u - u_prev).max(), np.abs(v - v_prev).max()))
+    if average > 1:
+        u, v = np.mean([centreline_profiles(f, sc, kind) for f in res.frames[-average:]], 0)
     return dict(re=re, across=n_across, kernel=kernel, precision=precision,
                 particles=res.simulation.state.n, fluid=int(np.sum(kind == Kind.FLUID)),
                 steps=res.simulation.n_steps, dt=res.simulation.dt, wall=wall,
