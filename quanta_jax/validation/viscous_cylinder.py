@@ -29,9 +29,6 @@ COUPLINGS = ("dummy_particle_coupling", "momentum_exchange_coupling")
 REFERENCE = Path(__file__).parent / "data" / "viscous_cylinder_reference.json"
 STEADY_WINDOW = 0.25  # last fraction of the run averaged for the steady C_d
 
-
-# Dennis & Chang 1970, the unbounded cylinder (values in the reference data file)
-UNBOUNDED_CD = {20: 2.045, 40: 1.522}
 # wide box: (D/dx, t_end [s]); the full tier runs 20 D/U
 WIDE_TIERS = {"coarse": (4.0, 1.0), "full": (5.0, 4.0), "study": (8.0, 4.0)}
 
@@ -74,6 +71,12 @@ def wide_box_scene(re: float, d_over_dx: float, width_d: float = 20.0,
 def wide_box_reference_cd(re: int) -> float:
     """Finite-element C_d of :func:`wide_box_scene`'s domain at ``re`` (20 or 40)."""
     return float(json.loads(REFERENCE.read_text())["wide_box"]["runs"][f"re{re}"]["cd"])
+
+
+def unbounded_cd(re: int) -> float:
+    """The unbounded cylinder's C_d at ``re`` (20 or 40; Dennis & Chang 1970)."""
+    data = json.loads(REFERENCE.read_text())["unbounded_checks"]["literature"]
+    return float(data[f"re{re}"]["cd"])
 
 
 def drag_history(coupling="dummy_particle_coupling", dx=0.01, precision="float32",
@@ -197,8 +200,8 @@ def validate_wide_cylinder(tier="full", precision="float32") -> bool:
         cds[re] = cd
         ok &= bool(np.isfinite(h["cd"]).all()) and abs(cd / fe - 1) < 0.10
         print(f"| {re} | {h['particles']} | {h['steps']} | {cd:.3f} | {h['cd_std']:.3f} | "
-              f"{fe:.3f} | {100 * (cd / fe - 1):+.1f} % | {UNBOUNDED_CD[re]} "
-              f"({100 * (cd / UNBOUNDED_CD[re] - 1):+.1f} %) | {h['wall_s']:.0f} |")
+              f"{fe:.3f} | {100 * (cd / fe - 1):+.1f} % | {unbounded_cd(re)} "
+              f"({100 * (cd / unbounded_cd(re) - 1):+.1f} %) | {h['wall_s']:.0f} |")
     ok &= cds[20] > cds[40]
     print(f"finite, C_d(20) > C_d(40), within 10 % of the FE values: {'PASS' if ok else 'FAIL'}")
     return ok
