@@ -51,7 +51,7 @@ def develop(sim, t_flow):
     sim.chunk_steps = max(1, round(t_flow / sim.dt))
     chunk = make_chunk(sim)
     state, nbrs = chunk(sim.state, sim.nbrs, sim.params)
-    while bool(nbrs.did_buffer_overflow):
+    while _overflowed(nbrs):
         sim.nbrs = reallocate(sim, sim.state, state, sim.nbrs.idx.shape[1])
         state, nbrs = chunk(sim.state, sim.nbrs, sim.params)
     sim.state, sim.nbrs = state, nbrs

@@ -325,12 +325,20 @@ def _richardson(levels):
 
 def _unbounded_check(re, width_d, n_circle, lateral="slip"):
     """Cylinder D = 0.2 in a square of ``width_d`` D, centre at 1/3 of the length."""
-    side = width_d * 0.2
-    return steady_cylinder_drag(box=((0.0, 0.0), (side, side)), centre=(side / 3.0, side / 2.0),
-                                radius=0.1, U=1.0, nu=0.2 / re, lateral=lateral,
+    return _cylinder_in_channel(re, width_d, width_d, width_d / 3.0, n_circle, lateral)
+
+
+def _cylinder_in_channel(re, length_d, width_d, upstream_d, n_circle, lateral="slip"):
+    """Cylinder D = 0.2, U = 1 in a channel ``length_d`` x ``width_d`` D, centre
+    ``upstream_d`` D behind the inlet and at mid-height."""
+    D = 0.2
+    L, W = length_d * D, width_d * D
+    return steady_cylinder_drag(box=((0.0, 0.0), (L, W)), centre=(upstream_d * D, W / 2.0),
+                                radius=D / 2, U=1.0, nu=D / re, lateral=lateral,
                                 n_circle=n_circle, grading=2.0,
-                                # far field 1 D per edge (2 D in the larger square)
-                                h_max_over_h0=n_circle / np.pi * max(1.0, width_d / 40.0),
+                                # far field 1 D per edge (2 D in the 80 D square)
+                                h_max_over_h0=n_circle / np.pi
+                                * max(1.0, max(length_d, width_d) / 40.0),
                                 wake_length=1.0)
 
 
@@ -339,19 +347,14 @@ def add_wide_box(box_d=(20.0, 20.0), upstream_d=7.0, n_circle=64, res=(20, 40),
     """Add the steady C_d of the SPH wide-box cylinder (``viscous_cylinder.wide_box_scene``:
     D = 0.2 m, a channel ``box_d`` D with the centre ``upstream_d`` D behind the inlet, slip
     walls = periodic row) at each Reynolds number of ``res`` to an existing data file."""
-    D = 0.2
-    (L, W) = (box_d[0] * D, box_d[1] * D)
     data = json.loads(Path(out).read_text())
     runs = {}
     for re in res:
-        r = steady_cylinder_drag(box=((0.0, 0.0), (L, W)), centre=(upstream_d * D, W / 2),
-                                 radius=D / 2, U=1.0, nu=D / re, lateral="slip",
-                                 n_circle=n_circle, grading=2.0,
-                                 h_max_over_h0=n_circle / np.pi, wake_length=1.0)
+        r = _cylinder_in_channel(re, box_d[0], box_d[1], upstream_d, n_circle)
         runs[f"re{re}"] = r
         print(f"wide box Re {re}: C_d {r['cd']:.4f}  L/D {r['wake_length_over_d']:.3f}  "
               f"{r['wall_s']} s", flush=True)
-    data["wide_box"] = {"settings": dict(box_d=list(box_d), upstream_d=upstream_d, D=D,
+    data["wide_box"] = {"settings": dict(box_d=list(box_d), upstream_d=upstream_d, D=0.2,
                                          n_circle=n_circle, lateral="slip (= periodic row)"),
                         "runs": runs}
     Path(out).write_text(json.dumps(data, indent=1) + "\n")
