@@ -59,6 +59,45 @@ def test_outflow_particles_are_parked_one_per_slot():
     assert int(out.unplaced) == 0
 
 
+def test_ramped_inflow_buffer_takes_the_velocity_of_the_time():
+    """u(y, t) = u(y) (1 - cos(pi t / T)) / 2 for t < T: at t = T / 3 a quarter of u(y), on
+    the buffer particles, the one spawned and (during the ramp) the outflow buffer;
+    interior particles keep theirs, and after the ramp the outflow buffer too."""
+    zones = dataclasses.replace(ZONES, ramp=0.3)
+    old = _state([-0.01, 1.6, -0.2, 0.5, 1.1], [0.5, 0.1, 1.0, 0.5, 0.0], v=0.7)
+    new = old.replace(r=old.r.at[0, 0].set(0.01), t=jnp.asarray(0.1))
+    out = recycle(zones, old.r, new)
+    np.testing.assert_allclose(out.v[1], [0.25 * 1.5, 0.0], rtol=1e-6)  # spawned, y = 0.5
+    np.testing.assert_allclose(out.v[2], [0.25 * 2.0, 0.0], rtol=1e-6)  # buffer, y = 1
+    np.testing.assert_allclose(out.v[4], [0.25 * 1.0, 0.0], rtol=1e-6)  # outflow, y = 0
+    np.testing.assert_allclose(np.asarray(out.v)[[0, 3]], [[0.7, 0.0]] * 2)
+    late = recycle(zones, old.r, new.replace(t=jnp.asarray(0.5)))
+    np.testing.assert_allclose(late.v[2], [2.0, 0.0], rtol=1e-6)
+    np.testing.assert_allclose(late.v[4], [0.7, 0.0])
+
+
+def test_stream_started_from_rest_by_a_ramp_reaches_the_inflow_speed():
+    """Fluid at rest, inflow ramped to 1 m/s over 0.1 s.  Halfway through the ramp the
+    interior moves at the inflow's 0.5 m/s within 0.1 m/s (it lags by the sound's transit
+    time); over t = 0.3-0.6 s its mean speed is 1 m/s within 1 %.  The ramp leaves an
+    acoustic oscillation between the velocity inlet and the pressure outlet that
+    viscosity damps slowly (measured: +6.4 % at the ramp's end, then frames within 3.4 %;
+    asserted: within 5 % from t = 0.15 s), and the interior keeps its particle count
+    within one column."""
+    sc = stream(velocity=0.0, t_end=0.6, ramp=0.1).with_numerics(output_every=0.05)
+    res = run(sc, progress=False, log=None)
+    speed = []
+    for f in res.frames:
+        inside = (f["r"][:, 0] >= 0.0) & (f["r"][:, 0] <= 0.3)
+        speed.append(f["v"][inside, 0].mean())
+    t = np.array([f["t"] for f in res.frames])
+    assert abs(speed[int(np.argmin(np.abs(t - 0.05)))] - 0.5) < 0.1
+    assert abs(np.mean(np.array(speed)[t > 0.299]) - 1.0) < 0.01
+    assert np.all(np.abs(np.array(speed)[t > 0.149] - 1.0) < 0.05)
+    assert abs(int(inside.sum()) - 30 * 10) <= 10
+    assert int(res.state.unplaced) == 0
+
+
 def test_empty_pool_and_full_parking_are_counted():
     old = _state([-0.01, 0.5], [0.5, 0.5])
     out = recycle(ZONES, old.r, old.replace(r=old.r.at[0, 0].set(0.01)))
@@ -131,6 +170,11 @@ def test_pool_that_runs_dry_stops_the_run_naming_the_field():
     (dict(open_boundary=OpenBoundary(material="oil", velocity=1.0)), "open_boundary.material"),
     (dict(open_boundary=OpenBoundary(material="water", velocity=1.0, pool=0)),
      "open_boundary.pool"),
+    (dict(open_boundary=OpenBoundary(material="water", velocity=1.0, ramp=-1.0)),
+     "open_boundary.ramp"),
+    # a ramped inflow starts from rest, the stream's group moves at 1 m/s
+    (dict(open_boundary=OpenBoundary(material="water", velocity=1.0, ramp=0.1)),
+     "open_boundary.ramp"),
 ])
 def test_bad_open_boundary_names_the_field(change, field):
     with pytest.raises(SceneError) as err:

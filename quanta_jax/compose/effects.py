@@ -76,6 +76,9 @@ class Effect:
     wall_model: bool = False
     evolves_wall_density: bool = False  # walls integrate continuity too (Morris 1997)
     provides: tuple = ()  # effect names whose requirement this one also satisfies
+    # False for a kinematic correction that acts between fluid particles only: it has no
+    # share in the load on a wall or body, so the frames do not list it
+    loads_walls: bool = True
 
 
 def material_values(ctx: Context, leaf):
@@ -330,7 +333,8 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in (
            "velocity and density carried along (Lind et al. 2012; Skillen et al. 2013)",
            fields=_shifting_fields, drift=lambda ctx, v: ctx.fields["shift"],
            acceleration=lambda ctx: _carried_by_shift(ctx, ctx.state.v),
-           density_rate=lambda ctx, v: _carried_by_shift(ctx, ctx.fields["rho"])),
+           density_rate=lambda ctx, v: _carried_by_shift(ctx, ctx.fields["rho"]),
+           loads_walls=False),
     Effect("smoothing_length_evolution", "per-particle h with dh/dt = -h/(2 rho) drho/dt "
            "(Monaghan 1988)"),
     Effect("pressure", "equation of state and symmetric pressure gradient (Monaghan 1992)",

@@ -149,6 +149,8 @@ def wall_reactions_by_effect(model: StepModel, state, nbrs, params) -> dict:
     ctx = evaluate_fields(model, state, nbrs, params)
     out = {}
     for name in model.with_stage("acceleration"):
+        if not EFFECTS[name].loads_walls:
+            continue
         with jax.named_scope(name):
             terms = EFFECTS[name].acceleration(ctx)
         if isinstance(terms, PairTerms):

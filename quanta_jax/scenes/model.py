@@ -190,7 +190,9 @@ class OpenBoundary:
     density at ``outflow_pressure`` [Pa] (liquids: default the background pressure; gases:
     without it the density is frozen, as a supersonic outflow needs).  ``pool`` spare
     particles (default: four lattice columns) wait in a parking lattice beyond the outflow
-    to be spawned at the inflow.  The fluid groups fill the domain itself.
+    to be spawned at the inflow.  The fluid groups fill the domain itself.  ``ramp`` [s]:
+    the inflow velocity rises smoothly from 0 over this time (the fluid then starts at
+    rest); 0 starts it impulsively, with the fluid groups already moving.
     """
 
     material: str
@@ -199,6 +201,7 @@ class OpenBoundary:
     pressure: Optional[float] = None
     outflow_pressure: Optional[float] = None
     pool: Optional[int] = None
+    ramp: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)

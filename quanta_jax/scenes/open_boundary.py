@@ -79,7 +79,7 @@ def open_boundary_zones(scene: Scene) -> OpenBoundaryZones:
         park_slots=park_rows * math.ceil(2 * pool / park_rows),
         profile_y=ys, profile_u=us, inflow_density=rho_in, outflow_density=rho_out, energy=e,
         material=scene.material_index(m.name), mass=m.density * dx * dx,
-        max_spawn=2 * len(rows))
+        max_spawn=2 * len(rows), ramp=float(scene.open_boundary.ramp))
 
 
 def pool_size(scene: Scene) -> int:
@@ -95,7 +95,7 @@ def run_domain_x(zones: OpenBoundaryZones) -> tuple:
 
 def boundary_particles(scene: Scene, zones: OpenBoundaryZones) -> tuple:
     """Initial (positions, velocities) of the inflow and outflow buffers and the spare
-    particles in their parking slots.  The buffers hold the inflow's velocity."""
+    particles in their parking slots.  The buffers hold the inflow's velocity at t = 0."""
     dx, rows = scene.numerics.dx, lattice_rows(scene)
     cols = np.arange(round(zones.buffer / dx)) + 0.5
     xs = np.concatenate([zones.x_in - cols * dx, zones.x_out + cols * dx])
@@ -105,5 +105,6 @@ def boundary_particles(scene: Scene, zones: OpenBoundaryZones) -> tuple:
     park = np.stack(zones.slot_xy(np.arange(pool_size(scene))), axis=1)
     r = np.concatenate([buf, park])
     v = np.zeros_like(r)
-    v[: len(buf), 0] = u
+    if zones.ramp == 0:
+        v[: len(buf), 0] = u
     return r, v

@@ -161,7 +161,16 @@ def _validate_open_boundary(scene: Scene, add) -> None:
             f"{ob.pressure}.")
     if ob.pool is not None and not (isinstance(ob.pool, int) and ob.pool >= 1):
         add(f"{f}.pool", f"spare particles must be an integer >= 1, got {ob.pool!r}; omit it "
-            "for two lattice columns.")
+            "for four lattice columns.")
+    if not (isinstance(ob.ramp, (int, float)) and ob.ramp >= 0):
+        add(f"{f}.ramp", f"the inflow start-up time must be >= 0 s (0: impulsive start), got "
+            f"{ob.ramp!r}.")
+    elif ob.ramp > 0:
+        moving = [g.name for g in scene.groups if g.kind == "fluid" and any(g.velocity)]
+        if moving:
+            add(f"{f}.ramp", f"the inflow starts from rest over {ob.ramp} s, but fluid group(s)"
+                f" {moving} start moving: set their velocity to [0, 0], or ramp = 0 for an "
+                "impulsive start.")
     if "smoothing_length_evolution" in scene.effects:
         add("effects", "'smoothing_length_evolution' cannot be combined with open boundaries "
             "(spawned particles would need their own h): drop one of them.")

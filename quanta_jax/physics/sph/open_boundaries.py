@@ -5,12 +5,16 @@ The flow enters at x = x_in and leaves at x = x_out, along +x; the other axis is
 Each particle's zone follows from its x alone:
 
 * inflow buffer, x_in - L <= x < x_in (L >= one kernel support): the particles move at the
-  imposed velocity u(y); their density is either imposed too or (the incompressible
+  imposed velocity u(y), optionally ramped up from rest as u(y) (1 - cos(pi t / T)) / 2
+  for t < T (a smooth start from rest; an impulsive one sends a pressure wave through the
+  domain); their density is either imposed too or (the incompressible
   choice: velocity in, pressure out) follows the continuity equation, so the inflow
   pressure adjusts to the flow;
 * interior, x_in <= x <= x_out: ordinary fluid;
 * outflow buffer, x_out < x <= x_out + L: the particles keep the velocity they had on
-  entering (zero gradient) and either take the imposed outflow density (pressure), which
+  entering (zero gradient; during a ramp they move at the ramped inflow u(y, t), which is
+  the section's mean speed for a uniform inflow, so the fluid that starts at rest in the
+  buffer does not block the outlet) and either take the imposed outflow density (pressure), which
   anchors the pressure level, or keep their own (frozen; a supersonic outflow);
 * parked, x >= x_park: the pool of spare particles, one per slot of a lattice whose spacing
   exceeds the neighbour range, so a parked particle has no neighbours and costs only its
@@ -43,7 +47,8 @@ class OpenBoundaryZones:
     ``inflow_density`` [kg/m^3] is imposed, or None (continuity), ``energy`` [J/kg] (gases)
     is imposed, on particles of ``material`` (index) with ``mass`` [kg/m];
     ``outflow_density`` is imposed, or None (frozen); ``max_spawn`` bounds how many
-    particles may cross x_in in one step (static array size).
+    particles may cross x_in in one step (static array size); ``ramp`` [s] the start-up
+    time T of the inflow velocity (0: impulsive).
     """
 
     x_in: float
@@ -62,15 +67,18 @@ class OpenBoundaryZones:
     material: int
     mass: float
     max_spawn: int
+    ramp: float = 0.0
 
     @property
     def x_end(self) -> float:
         return self.x_out + self.buffer
 
-    def inflow_velocity(self, y):
-        """u(y) of the inflow, (n, 2)."""
+    def inflow_velocity(self, y, t):
+        """u(y) of the inflow at time t, (n, 2)."""
         ys, us = (jnp.asarray(a, y.dtype) for a in (self.profile_y, self.profile_u))
         u = jnp.interp(y, ys, us)
+        if self.ramp > 0:
+            u = u * 0.5 * (1.0 - jnp.cos(jnp.pi * jnp.minimum(t / self.ramp, 1.0)))
         return jnp.stack([u, jnp.zeros_like(u)], axis=-1)
 
     def slot_xy(self, rank):
@@ -103,7 +111,9 @@ def recycle(zones: OpenBoundaryZones, r_old, state):
     Each particle that crossed x_in is followed by a spare one spawned at x - L with the
     inflow velocity and the imposed inflow density (or the crossing particle's); each that
     left the outflow buffer is parked; particles in the outflow buffer take the imposed
-    outflow density.  Spawned and parked particles get zero rates.  ``state.unplaced``
+    outflow density.  During a ramp, the inflow buffer (and until its end the outflow
+    buffer) takes the inflow velocity of the time.  Spawned and parked particles get zero
+    rates.  ``state.unplaced``
     grows by the particles that found no spare particle or no parking slot.
     """
     n = state.n
@@ -130,7 +140,11 @@ def recycle(zones: OpenBoundaryZones, r_old, state):
     r = jnp.where(fits[:, None], slots, state.r)
     r = r.at[dst].set(spawn_r, mode="drop")
     v = jnp.where(fits[:, None], 0.0, state.v)
-    v = v.at[dst].set(zones.inflow_velocity(spawn_r[:, 1]), mode="drop")
+    if zones.ramp > 0:
+        outflow = (r[:, 0] > zones.x_out) & (r[:, 0] <= zones.x_end) & (state.t < zones.ramp)
+        buffers = fluid & ((r[:, 0] < zones.x_in) | outflow)
+        v = jnp.where(buffers[:, None], zones.inflow_velocity(r[:, 1], state.t), v)
+    v = v.at[dst].set(zones.inflow_velocity(spawn_r[:, 1], state.t), mode="drop")
     reset = spawned | fits
     rho = state.rho.at[dst].set(state.rho[at] if zones.inflow_density is None
                                 else zones.inflow_density, mode="drop")
