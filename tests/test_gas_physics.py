@@ -91,3 +91,17 @@ def test_artificial_heat_moves_heat_from_hot_to_cold():
     near = np.abs(x) < 0.03
     assert (de[near & (x < 0)] < 0).all() and (de[near & (x > 0)] > 0).all()
     assert np.abs(de[np.abs(x - 0.5) < 0.1]).max() == 0.0  # uniform e: no heat flow
+
+
+def test_gas_whose_h_outgrows_the_neighbour_cutoff_fails_the_health_check():
+    """A rarefied gas with smoothing-length evolution could grow h past the kernel support
+    the neighbour cutoff covers, and lose pairs silently: the health check fails such a
+    particle (a liquid's h is bounded by the density guard instead)."""
+    from quanta_jax.validation.sod import equal_mass_sod_scene
+
+    sim = prepare(equal_mass_sod_scene(50))
+    ok, _, _ = sim.health(sim.state)
+    assert bool(np.all(ok))
+    # the cutoff covers 1.22 x the widest initial h; 10 x is beyond it
+    ok, _, _ = sim.health(sim.state.replace(h=sim.state.h.at[0].multiply(10.0)))
+    assert not bool(ok[0]) and bool(np.all(ok[1:]))

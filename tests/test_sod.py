@@ -13,13 +13,14 @@ from quanta_jax.validation.sod import run_sod, validate_sod
 def test_sod_equal_mass_coarse_float32():
     row, _ = run_sod(0.01, equal_mass=True)
     assert row["finite"]
-    # measured (float32, cubic spline, summation density, evolving h, Monaghan 1992 heat):
-    # L1 rho 3.27e-2, u 8.91e-2, p 3.91e-2; bounds about 15 % above
-    assert row["rho"] < 3.8e-2
-    assert row["u"] < 1.03e-1
-    assert row["p"] < 4.5e-2
-    assert abs(row["energy_drift"]) < 1e-2  # measured -5.0e-3
-    assert row["max_vy"] < 0.25  # measured 0.15
+    # measured (float32, cubic spline, summation density, h following it, Monaghan 1992
+    # heat): L1 rho 1.40e-2, u 3.51e-2, p 1.30e-2; bounds about 15 % above.  (With h held
+    # at its initial value: 3.27e-2, 8.91e-2, 3.91e-2.)
+    assert row["rho"] < 1.6e-2
+    assert row["u"] < 4.0e-2
+    assert row["p"] < 1.5e-2
+    assert abs(row["energy_drift"]) < 5e-3  # measured -2.4e-3
+    assert row["max_vy"] < 0.05  # measured 0.032
 
 
 def test_sod_coarse_float32():

@@ -235,6 +235,22 @@ def test_summation_density_matches_continuity_in_a_closed_tank():
     assert abs(rho.mean() / rho_c.mean() - 1) < 0.015
 
 
+def test_smoothing_length_follows_a_summation_density():
+    """With a summation density there is no density rate: h_i = eta (m_i / rho_i)^(1/2)
+    instead, one step behind the density (eta = h / dx).  Two steps of the closed tank
+    (gravity on at t = 0) from an h 10 % too large: h after the second is eta (m /
+    rho)^(1/2) of the density after the first (a constant h would stay 10 % off)."""
+    base = closed_tank()
+    sc = base.replace(effects=("summation_density",) + base.effects[1:]
+                      + ("smoothing_length_evolution",))
+    sim = prepare(sc)
+    s1, n1 = sim.step(sim.state.replace(h=1.1 * sim.state.h), sim.nbrs, sim.params)
+    s2, _ = sim.step(s1, n1, sim.params)
+    fluid = np.asarray(s1.kind) == 0
+    rho1, m, h2 = (np.asarray(a)[fluid] for a in (s1.rho, s1.mass, s2.h))
+    np.testing.assert_allclose(h2, sc.numerics.h_over_dx * np.sqrt(m / rho1), rtol=1e-5)
+
+
 def test_option_conflicts_are_refused():
     tank = small_tank()
     assert_refused(tank.replace(effects=("summation_density",) + tank.effects),

@@ -20,7 +20,10 @@ from quanta_jax.core.state import Kind
 from quanta_jax.physics.body_force import ramped_body_force
 from quanta_jax.physics.sph.kernels import Kernel
 from quanta_jax.physics.sph.open_boundaries import OpenBoundaryZones, density_evolves, interior
-from quanta_jax.physics.sph.smoothing_length import smoothing_length_rate
+from quanta_jax.physics.sph.smoothing_length import (
+    smoothing_length_of_density,
+    smoothing_length_rate,
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -36,6 +39,7 @@ class StepModel:
     neighbours: NeighbourFns
     wall_reactions: bool = False  # report the fluid's force on each wall particle
     open_boundary: Optional[OpenBoundaryZones] = None  # inflow/outflow buffers
+    h_over_dx: float = 1.3  # eta of h = eta (m / rho)^(1/2), smoothing-length evolution
 
     @property
     def chosen(self):
@@ -121,7 +125,11 @@ def build_rates(model: StepModel):
                                       jnp.zeros_like(state.v)) * fluid[:, None]
         if state.h is not None:
             with jax.named_scope("smoothing_length_evolution"):
-                out["dh"] = smoothing_length_rate(state.h, ctx.fields["rho"], drho) * fluid
+                if "rho" in out:  # a summation density: h follows it, a step behind
+                    h_new = smoothing_length_of_density(state.mass, out["rho"], model.h_over_dx)
+                    out["dh"] = (h_new - state.h) / model.dt * fluid
+                else:
+                    out["dh"] = smoothing_length_rate(state.h, ctx.fields["rho"], drho) * fluid
         return out
 
     return rates

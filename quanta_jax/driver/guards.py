@@ -24,23 +24,29 @@ GAS_COURANT_LIMIT = 1.0  # dt (c + |v|) / h of a gas particle above which a run 
 def fluid_health(state, rest_density, domain, gas=None):
     """Per-particle badness: non-finite values, density variation, escape from the domain.
 
-    ``gas``: None, or ``(is_gas, gas_gamma, dt / h)`` (per-material arrays and a number) in
-    scenes with an ideal gas.  Gas particles are not held to a rest density (a gas
-    compresses by design); instead they count as failed ('non-finite or unphysical') when
-    e <= 0 or their local Courant number dt (c + |v|) / h exceeds ``GAS_COURANT_LIMIT``
-    (dt is fixed from the initial sound speed; a shock may heat the gas beyond it).
+    ``gas``: None, or ``(is_gas, gas_gamma, dt / h, h_max)`` (per-material arrays and two
+    numbers) in scenes with an ideal gas.  Gas particles are not held to a rest density (a
+    gas compresses by design); instead they count as failed ('non-finite or unphysical')
+    when e <= 0, their local Courant number dt (c + |v|) / h exceeds ``GAS_COURANT_LIMIT``
+    (dt is fixed from the initial sound speed; a shock may heat the gas beyond it), or,
+    with smoothing-length evolution, their h exceeds ``h_max``, the largest h whose kernel
+    support the neighbour cutoff covers (a rarefied gas; a liquid's h is held below it by
+    the density guard).
     """
     fluid = state.kind == Kind.FLUID
     finite = (jnp.all(jnp.isfinite(state.r), -1) & jnp.all(jnp.isfinite(state.v), -1)
               & jnp.isfinite(state.rho))
     liquid = fluid
     if gas is not None:
-        is_gas, gamma, dt_over_h = gas
+        is_gas, gamma, dt_over_h, h_max = gas
         on_gas = is_gas[state.material]
         c = jnp.sqrt(gamma[state.material] * (gamma[state.material] - 1.0)
                      * jnp.clip(state.e, 0.0, None))
         courant = dt_over_h * (c + jnp.sqrt(jnp.sum(state.v**2, -1)))
-        finite = finite & ~(on_gas & ~((state.e > 0) & (courant <= GAS_COURANT_LIMIT)))
+        ok = (state.e > 0) & (courant <= GAS_COURANT_LIMIT)
+        if state.h is not None:
+            ok = ok & (state.h <= h_max)
+        finite = finite & ~(on_gas & ~ok)
         liquid = fluid & ~on_gas
     variation = jnp.where(liquid, jnp.abs(state.rho / rest_density[state.material] - 1.0), 0.0)
     escaped = domain.outside(state.r) & fluid
@@ -105,7 +111,9 @@ def _describe(sim, prev, state, finite, variation, escaped, bad):
     what = []
     if (~finite).any():
         what.append(f"{int((~finite).sum())} particles with NaN/Inf" + (
-            f" or (gas) e <= 0 or a local Courant number above {GAS_COURANT_LIMIT}"
+            f" or (gas) e <= 0, a local Courant number above {GAS_COURANT_LIMIT} or h beyond"
+            " the neighbour cutoff's reach (a rarefied gas; the cutoff covers h up to h0 / "
+            "sqrt(1 - numerics.max_density_variation): raise that to widen it)"
             if prev.e is not None else ""))
     if escaped.any():
         what.append(f"{int(escaped.sum())} particles left the domain")

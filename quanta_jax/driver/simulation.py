@@ -228,7 +228,8 @@ def step_model(scene: Scene, dt: float, wall_reactions: bool = False) -> StepMod
     zones = None if scene.open_boundary is None else open_boundary_zones(scene)
     return StepModel(domain=domain, kernel=get_kernel(num.kernel), h=h, dt=dt,
                      effects=tuple(scene.effects), eos=tuple(m.eos for m in scene.materials),
-                     neighbours=nfns, wall_reactions=wall_reactions, open_boundary=zones)
+                     neighbours=nfns, wall_reactions=wall_reactions, open_boundary=zones,
+                     h_over_dx=num.h_over_dx)
 
 
 def prepare(scene: Scene) -> Simulation:
@@ -265,7 +266,7 @@ def prepare(scene: Scene) -> Simulation:
     gas = None
     if has_gas(scene):
         gas = (jnp.asarray([m.eos in GASES for m in scene.materials]), params.gas_gamma,
-               dt / h)
+               dt / h, cutoff(scene) / model.kernel.support)
 
     return Simulation(scene=scene, model=model, state=state, params=params, nbrs=nbrs,
                       init=init, step=step, dt=dt, chunk_steps=chunk, n_chunks=n_chunks,

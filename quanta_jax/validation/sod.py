@@ -42,8 +42,9 @@ REFERENCE_1D_L1 = {200: (7e-3, 1.5e-2, 8e-3), 400: (4.6e-3, 1.1e-2, 5.4e-3)}
 # 0.002 and it reaches |v| = 53).
 SOD_EFFECTS = ("multiphase_continuity", "multiphase_pressure", "artificial_viscosity",
                "energy_equation", "artificial_heat_monaghan1992")
-# (label, effects) variants of the density/heat options compared by the study; summation
-# density ('summation_density') is added here once that effect exists.
+# (label, effects) variants of the heat options compared by the study on the equal-spacing
+# set-up (the summation density is the equal-mass set-up's: with unequal masses the
+# standard forms blow up at the contact, above).
 VARIANTS = (
     ("heat Monaghan 1992", SOD_EFFECTS),
     ("heat Fulk 1994", SOD_EFFECTS[:-1] + ("artificial_heat_fulk1994",)),
@@ -53,8 +54,9 @@ VARIANTS = (
 
 # Equal-mass set-up (the usual SPH Sod): the light side on a coarser lattice, spacing ratio
 # 34 / 12 = 2.833 ~ sqrt(8) (masses equal to 0.35 %), per-particle h (h_over_dx x spacing,
-# evolving), summation density and the single-fluid forms.  Measured (float32, cubic spline,
-# load ~2): L1 rho 3.27e-2 / 2.64e-2 / 1.94e-2 with 100 / 200 / 400 columns on the dense side.
+# then following the summation density), summation density and the single-fluid forms.
+# Measured (float32, cubic spline, load ~2): L1 rho 2.07e-2 / 1.40e-2 / 1.05e-2 at dense
+# dx = 0.02 / 0.01 / 0.005.
 EQUAL_MASS_EFFECTS = ("summation_density", "pressure", "artificial_viscosity", "energy_equation",
                       "artificial_heat_monaghan1992", "smoothing_length_evolution")
 EQUAL_MASS_ROWS = (34, 12)  # rows across on the dense / light side
