@@ -172,12 +172,12 @@ def _goal(row):
 
 def validate_cavity(tier="full", precision="float32") -> bool:
     """coarse: Re = 100 at 20 x 20 to t = 10 L/U; full: Re = 100 and 400 at 50 x 50 to
-    t = 10 and 20 L/U, Re = 1000 at 100 x 100 to t = 30 L/U (about an hour on 2 cores;
-    50 x 50 misses the goal by 2x); study: the cost table of :func:`cavity_study`."""
+    t = 10 and 20 L/U, Re = 1000 at 100 x 100 to t = 40 L/U (3873 s on 2 cores, partly
+    shared; 50 x 50 misses the goal by 2x); study: the cost table of :func:`cavity_study`."""
     if tier == "study":
         return cavity_study(precision=precision)
     cases = {"coarse": [(100, 20, 10.0)],
-             "full": [(100, 50, 10.0), (400, 50, 20.0), (1000, 100, 30.0)]}[tier]
+             "full": [(100, 50, 10.0), (400, 50, 20.0), (1000, 100, 40.0)]}[tier]
     ok = True
     for re, n, t_end in cases:
         row = run_cavity(re, n, precision=precision, t_end=t_end)
