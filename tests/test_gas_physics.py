@@ -93,7 +93,7 @@ def test_artificial_heat_moves_heat_from_hot_to_cold():
     assert np.abs(de[np.abs(x - 0.5) < 0.1]).max() == 0.0  # uniform e: no heat flow
 
 
-def test_gas_whose_h_outgrows_the_neighbour_cutoff_fails_the_health_check():
+def test_gas_health_check_uses_each_particles_smoothing_length():
     """A rarefied gas with smoothing-length evolution could grow h past the kernel support
     the neighbour cutoff covers, and lose pairs silently: the health check fails such a
     particle (a liquid's h is bounded by the density guard instead)."""
@@ -105,3 +105,6 @@ def test_gas_whose_h_outgrows_the_neighbour_cutoff_fails_the_health_check():
     # the cutoff covers 1.22 x the widest initial h; 10 x is beyond it
     ok, _, _ = sim.health(sim.state.replace(h=sim.state.h.at[0].multiply(10.0)))
     assert not bool(ok[0]) and bool(np.all(ok[1:]))
+    # and the local Courant number uses each particle's own h: 100 x smaller is over 1
+    ok, _, _ = sim.health(sim.state.replace(h=sim.state.h.at[1].multiply(0.01)))
+    assert not bool(ok[1]) and bool(ok[0]) and bool(np.all(ok[2:]))

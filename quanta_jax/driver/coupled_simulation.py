@@ -193,7 +193,7 @@ def prepare_coupled(scene: Scene) -> Simulation:
     gas = None
     if has_gas(fs):
         gas = (jnp.asarray([m.eos in GASES for m in fs.materials]), fparams.gas_gamma,
-               dt / model_f.h, cutoff(fs) / model_f.kernel.support)
+               dt, model_f.h, cutoff(fs) / model_f.kernel.support)
     max_speed = 0.2 * jnp.asarray(discs["radii"].min(), dtype) / (dt / substeps)
 
     def health(s):

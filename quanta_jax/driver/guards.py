@@ -24,25 +24,26 @@ GAS_COURANT_LIMIT = 1.0  # dt (c + |v|) / h of a gas particle above which a run 
 def fluid_health(state, rest_density, domain, gas=None):
     """Per-particle badness: non-finite values, density variation, escape from the domain.
 
-    ``gas``: None, or ``(is_gas, gas_gamma, dt / h, h_max)`` (per-material arrays and two
-    numbers) in scenes with an ideal gas.  Gas particles are not held to a rest density (a
-    gas compresses by design); instead they count as failed ('non-finite or unphysical')
-    when e <= 0, their local Courant number dt (c + |v|) / h exceeds ``GAS_COURANT_LIMIT``
-    (dt is fixed from the initial sound speed; a shock may heat the gas beyond it), or,
-    with smoothing-length evolution, their h exceeds ``h_max``, the largest h whose kernel
-    support the neighbour cutoff covers (a rarefied gas; a liquid's h is held below it by
-    the density guard).
+    ``gas``: None, or ``(is_gas, gas_gamma, dt, h, h_max)`` (per-material arrays and three
+    numbers; h the scene's) in scenes with an ideal gas.  Gas particles are not held to a
+    rest density (a gas compresses by design); instead they count as failed ('non-finite
+    or unphysical') when e <= 0, their local Courant number dt (c + |v|) / h (their own h
+    where it evolves) exceeds ``GAS_COURANT_LIMIT`` (dt is fixed from the initial sound
+    speed; a shock may heat the gas beyond it), or, with smoothing-length evolution, their
+    h exceeds ``h_max``, the largest h whose kernel support the neighbour cutoff covers (a
+    rarefied gas; a liquid's h is held below it by the density guard).
     """
     fluid = state.kind == Kind.FLUID
     finite = (jnp.all(jnp.isfinite(state.r), -1) & jnp.all(jnp.isfinite(state.v), -1)
               & jnp.isfinite(state.rho))
     liquid = fluid
     if gas is not None:
-        is_gas, gamma, dt_over_h, h_max = gas
+        is_gas, gamma, dt, h, h_max = gas
         on_gas = is_gas[state.material]
         c = jnp.sqrt(gamma[state.material] * (gamma[state.material] - 1.0)
                      * jnp.clip(state.e, 0.0, None))
-        courant = dt_over_h * (c + jnp.sqrt(jnp.sum(state.v**2, -1)))
+        h = h if state.h is None else state.h
+        courant = dt * (c + jnp.sqrt(jnp.sum(state.v**2, -1))) / h
         ok = (state.e > 0) & (courant <= GAS_COURANT_LIMIT)
         if state.h is not None:
             ok = ok & (state.h <= h_max)

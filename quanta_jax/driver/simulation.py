@@ -266,7 +266,7 @@ def prepare(scene: Scene) -> Simulation:
     gas = None
     if has_gas(scene):
         gas = (jnp.asarray([m.eos in GASES for m in scene.materials]), params.gas_gamma,
-               dt / h, cutoff(scene) / model.kernel.support)
+               dt, h, cutoff(scene) / model.kernel.support)
 
     return Simulation(scene=scene, model=model, state=state, params=params, nbrs=nbrs,
                       init=init, step=step, dt=dt, chunk_steps=chunk, n_chunks=n_chunks,
