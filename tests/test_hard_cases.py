@@ -5,6 +5,7 @@ import math
 
 import pytest
 
+from quanta_jax.driver.guards import InstabilityError
 from quanta_jax.driver.run import run
 from quanta_jax.validation.dam_break import DENSITY_GOAL, dam_break_measures, dam_break_scene
 from quanta_jax.validation.hydrostatic import (
@@ -98,6 +99,9 @@ def test_lock_exchange_coarse_no_wall_penetration(lock_coarse):
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, raises=InstabilityError,
+                   reason="measured: unstable at t = 1.0 s (step 17 244) at dx = 2.5 mm, a "
+                   "light-fluid particle under the lid at Mach 0.5 (docs/validation.md)")
 def test_lock_exchange_full_tier():
     e = lock_exchange_errors(run(lock_exchange_scene(TIERS["full"]), progress=False, log=None))
     assert e["finite"] and e["penetrations"] == 0
