@@ -101,7 +101,8 @@ def test_lock_exchange_coarse_no_wall_penetration(lock_coarse):
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, raises=InstabilityError,
                    reason="measured: unstable at t = 1.0 s (step 17 244) at dx = 2.5 mm, a "
-                   "light-fluid particle under the lid at Mach 0.5 (docs/validation.md)")
+                   "light-fluid particle under the lid at Mach 0.5; with artificial viscosity "
+                   "alpha = 0.02 it runs, 0 penetrations (docs/validation.md)")
 def test_lock_exchange_full_tier():
     e = lock_exchange_errors(run(lock_exchange_scene(TIERS["full"]), progress=False, log=None))
     assert e["finite"] and e["penetrations"] == 0
