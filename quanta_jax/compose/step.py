@@ -37,9 +37,9 @@ class StepModel:
     effects: tuple
     eos: tuple  # EOS name per material
     neighbours: NeighbourFns
+    h_over_dx: float  # eta of h = eta (m / rho)^(1/2), smoothing-length evolution
     wall_reactions: bool = False  # report the fluid's force on each wall particle
     open_boundary: Optional[OpenBoundaryZones] = None  # inflow/outflow buffers
-    h_over_dx: float = 1.3  # eta of h = eta (m / rho)^(1/2), smoothing-length evolution
 
     @property
     def chosen(self):
@@ -91,6 +91,7 @@ def build_rates(model: StepModel):
     names = model.with_stage
     # a wall model may let wall densities evolve (Morris 1997); otherwise walls keep theirs
     walls_evolve = any(e.evolves_wall_density for e in model.chosen)
+    summation = any(e in model.effects for e in SUMMATION_EFFECTS)
 
     def rates(state, nbrs, params, lookahead):
         ctx = evaluate_fields(model, state, nbrs, params)
@@ -115,7 +116,7 @@ def build_rates(model: StepModel):
                 out["de"] = _sum_stage(ctx, names("energy_rate"),
                                        lambda e: e.energy_rate(ctx, v_ahead),
                                        jnp.zeros_like(state.rho)) * fluid
-        if any(e in model.effects for e in SUMMATION_EFFECTS):
+        if summation:
             out["rho"] = ctx.fields["rho"]
             if model.open_boundary is not None:
                 out["rho"] = jnp.where(dense | ~ctx.is_fluid, out["rho"], state.rho)
@@ -125,7 +126,7 @@ def build_rates(model: StepModel):
                                       jnp.zeros_like(state.v)) * fluid[:, None]
         if state.h is not None:
             with jax.named_scope("smoothing_length_evolution"):
-                if "rho" in out:  # a summation density: h follows it, a step behind
+                if summation:  # no density rate: h follows the density, a step behind
                     h_new = smoothing_length_of_density(state.mass, out["rho"], model.h_over_dx)
                     out["dh"] = (h_new - state.h) / model.dt * fluid
                 else:
