@@ -5,7 +5,6 @@ import math
 
 import pytest
 
-from quanta_jax.driver.guards import InstabilityError
 from quanta_jax.driver.run import run
 from quanta_jax.validation.dam_break import DENSITY_GOAL, dam_break_measures, dam_break_scene
 from quanta_jax.validation.hydrostatic import (
@@ -86,24 +85,22 @@ def test_lock_exchange_coarse_fronts(lock_coarse):
     assert min(e["fit_frames"]) >= 5
     # Lowe, Rottman & Linden 2005: the heavy front is the faster one (0.635 vs 0.500)
     assert e["fr_heavy"] > e["fr_light"]
-    # at H / dx = 16 both fronts are slow; measured -26 % (light), -34 % (heavy)
+    # at H / dx = 16 both fronts are slow; measured -27 % (light), -37 % (heavy), with the
+    # case's artificial viscosity alpha = 0.01 (-26 % / -34 % without it)
     assert math.isclose(e["fr_light"], FR_LIGHT_THEORY, rel_tol=0.4)
     assert math.isclose(e["fr_heavy"], FR_HEAVY_THEORY, rel_tol=0.4)
 
 
-@pytest.mark.xfail(strict=True, reason="H/16: measured 13 particle-frames beyond a wall "
-                   "surface (within dx / 2 of it); a repulsive first row stops them but slows "
-                   "the fronts 14 % (r0 = dx) or blows up in a corner at H/32 (r0 = 0.6 dx)")
 def test_lock_exchange_coarse_no_wall_penetration(lock_coarse):
+    # without the case's artificial viscosity (QUANTA's set-up) 13 particle-frames ended
+    # beyond a wall here; alpha = 0.005: 1; alpha = 0.01 (the case): 0 (measured)
     assert lock_coarse["penetrations"] == 0
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=InstabilityError,
-                   reason="measured: unstable at t = 1.0 s (step 17 244) at dx = 2.5 mm, a "
-                   "light-fluid particle under the lid at Mach 0.5; with artificial viscosity "
-                   "alpha = 0.02 it runs, 0 penetrations (docs/validation.md)")
 def test_lock_exchange_full_tier():
+    """QUANTA's dx = 2.5 mm (about 40 min): measured Fr 0.426 / 0.472, 0 penetrations.
+    Without the case's artificial viscosity it went unstable at t = 1.0 s."""
     e = lock_exchange_errors(run(lock_exchange_scene(TIERS["full"]), progress=False, log=None))
     assert e["finite"] and e["penetrations"] == 0
     assert e["fr_heavy"] > e["fr_light"]
