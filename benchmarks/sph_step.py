@@ -52,7 +52,7 @@ def develop(sim, t_flow):
     chunk = make_chunk(sim)
     state, nbrs = chunk(sim.state, sim.nbrs, sim.params)
     while _overflowed(nbrs):
-        sim.nbrs = reallocate(sim, sim.state, state, sim.nbrs.idx.shape[1])
+        sim.nbrs = reallocate(sim, sim.state, state, nbrs)
         state, nbrs = chunk(sim.state, sim.nbrs, sim.params)
     sim.state, sim.nbrs = state, nbrs
 

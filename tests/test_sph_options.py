@@ -156,14 +156,18 @@ def test_repulsive_wall_force_pushes_fluid_away_only_inside_r0():
     class Nbrs:
         idx = jnp.array([[0, 2], [1, 3]])
 
+    mass = jnp.array([1.0, 3.0, 2.0, 0.5])
     pairs = pair_geometry(Domain((0, 0), (1, 1), (False, False)), Nbrs, r)
     acc = scatter_terms(pairs, repulsive_walls.repulsive_wall_acceleration(
-        pairs, fluid, 1.0, 0.1))
+        pairs, fluid, 1.0, 0.1, mass))
     assert float(acc[0, 1]) > 0 and float(acc[0, 0]) == 0  # pushed up, off the wall
     # at r = 0.08 < r0 the force is repulsive too; beyond r0 there is none
     assert float(acc[2, 1]) > 0
+    # the wall particles take the reaction (what a coupled body feels): forces cancel
+    np.testing.assert_allclose(np.asarray(mass[:, None] * acc).sum(0), 0.0, atol=1e-6)
     far = pair_geometry(Domain((0, 0), (1, 1), (False, False)), Nbrs, r.at[0, 1].set(0.15))
-    acc = scatter_terms(far, repulsive_walls.repulsive_wall_acceleration(far, fluid, 1.0, 0.1))
+    acc = scatter_terms(far, repulsive_walls.repulsive_wall_acceleration(
+        far, fluid, 1.0, 0.1, mass))
     assert float(acc[0, 1]) == 0
 
 

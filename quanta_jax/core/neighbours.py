@@ -58,6 +58,11 @@ def neighbour_list(domain: Domain, cutoff: float, skin: float,
     return NeighbourFns(allocate, update, cutoff)
 
 
+def pair_buffer_overflowed(nbrs) -> bool:
+    """Did the pair buffer itself overflow (not only jax-md's cell list)?"""
+    return bool(int(nbrs.error.code) & int(partition.PartitionErrorCode.NEIGHBOR_LIST_OVERFLOW))
+
+
 @pytree_dataclass
 class Pairs:
     """Geometry of the candidate pairs (i < j): ``dr = r_i - r_j``, ``dist = |dr|``.

@@ -220,10 +220,10 @@ def _reallocate(sim, start_state, end_state, nbrs, overflowed):
     fl, dn = nbrs
     if overflowed[0].did_buffer_overflow:
         fl = reallocate_list(sim.model.fluid.neighbours, start_state.fluid.r,
-                             end_state.fluid.r, fl.idx.shape[1])
+                             end_state.fluid.r, overflowed[0])
     if dn is not None and overflowed[1].did_buffer_overflow:
         new = reallocate_list(sim.model.discs.neighbours, start_state.discs.r,
-                              end_state.discs.r, dn.idx.shape[1])
+                              end_state.discs.r, overflowed[1])
         start_state = start_state.replace(discs=start_state.discs.replace(
             contacts=carry_contact_history(start_state.discs.contacts, dn.idx, new.idx,
                                            start_state.discs.n)))

@@ -16,6 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from quanta_jax.core.neighbours import pair_buffer_overflowed
 from quanta_jax.driver.guards import InstabilityError, diagnose, is_healthy
 from quanta_jax.driver.progress import Progress
 from quanta_jax.driver.simulation import Simulation, prepare
@@ -56,11 +57,16 @@ def make_chunk(sim: Simulation):
     return jax.jit(chunk)
 
 
-def reallocate_list(fns, r_start, r_end, old_capacity: int = 0):
+def reallocate_list(fns, r_start, r_end, overflowed=None):
     """A bigger neighbour buffer, sized from the end-of-chunk positions so a compressing
-    flow gets room for where it is going, at least 25 % above ``old_capacity`` (a flow whose
-    pair count peaks inside the chunk needs more than either end), and grown until the
-    chunk's start fits too."""
+    flow gets room for where it is going, and grown until the chunk's start fits too.
+    ``overflowed`` is the list at the chunk's end: if its pair buffer overflowed, the new
+    one is at least 25 % bigger (a flow whose pair count peaks inside the chunk needs more
+    than either end); if only the cell list did (a compressing gas packs more particles
+    into a cell), the fresh allocation alone sizes both, so the pair buffer does not
+    compound by 25 % per chunk."""
+    old_capacity = (overflowed.idx.shape[1]
+                    if overflowed is not None and pair_buffer_overflowed(overflowed) else 0)
     finite = bool(np.isfinite(np.asarray(r_end)).all())
     r_size = r_end if finite else r_start
     n = r_size.shape[0]
@@ -76,9 +82,9 @@ def reallocate_list(fns, r_start, r_end, old_capacity: int = 0):
     raise RuntimeError("neighbour list could not be reallocated to fit the particles")
 
 
-def reallocate(sim: Simulation, start_state, end_state, old_capacity: int = 0):
+def reallocate(sim: Simulation, start_state, end_state, overflowed=None):
     """:func:`reallocate_list` for a scene with one neighbour list."""
-    return reallocate_list(sim.model.neighbours, start_state.r, end_state.r, old_capacity)
+    return reallocate_list(sim.model.neighbours, start_state.r, end_state.r, overflowed)
 
 
 def _capacity(nbrs) -> int:
@@ -166,7 +172,7 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
                 if sim.reallocate is not None:
                     state, nbrs = sim.reallocate(sim, state, new_state, nbrs, new_nbrs)
                 else:
-                    bigger = reallocate(sim, state, new_state, nbrs.idx.shape[1])
+                    bigger = reallocate(sim, state, new_state, new_nbrs)
                     if sim.adapt is not None:
                         state = sim.adapt(state, nbrs, bigger)
                     nbrs = bigger

@@ -45,6 +45,6 @@ def advance(sim, chunk, state, nbrs, *args):
         new_state, new_nbrs, obs = chunk(state, nbrs, sim.params, *args)
         if new_nbrs is None or not bool(new_nbrs.did_buffer_overflow):
             return new_state, new_nbrs, {k: np.asarray(v) for k, v in obs.items()}
-        bigger = reallocate(sim, state, new_state, nbrs.idx.shape[1])
+        bigger = reallocate(sim, state, new_state, new_nbrs)
         state, nbrs = sim.adapt(state, nbrs, bigger), bigger
     raise RuntimeError("neighbour buffer keeps overflowing: raise numerics.capacity_multiplier")

@@ -25,10 +25,18 @@ from quanta_jax.core.neighbours import Pairs, PairTerms
 P1, P2 = 12, 4
 
 
-def repulsive_wall_acceleration(pairs: Pairs, is_fluid, strength, r0):
+def repulsive_wall_acceleration(pairs: Pairs, is_fluid, strength, r0, mass):
+    """Acceleration of each fluid particle, and on its wall partner the reaction divided by
+    the wall particle's mass (-m_fluid / m_wall times it), so the force a wall or a coupled
+    body receives obeys Newton's third law like the symmetric pair forms.  Wall particles
+    do not move by these terms (their velocity is prescribed or the body's)."""
     s = r0 / pairs.dist
     f = jnp.where(pairs.dist < r0, strength * (s**P1 - s**P2) / pairs.dist**2, 0.0)
     fi, fj = is_fluid[pairs.i], is_fluid[pairs.j]
-    push = (f * (fi & ~fj))[:, None] * pairs.dr  # wall j pushes fluid i along r_i - r_j
-    pull = (f * (fj & ~fi))[:, None] * pairs.dr
-    return PairTerms(push, -pull)
+    wall_fluid = (fi & ~fj) | (fj & ~fi)
+    # the fluid particle is pushed away from the wall: along r_i - r_j if i is the fluid one
+    a = (jnp.where(wall_fluid, f, 0.0) * jnp.where(fi, 1.0, -1.0))[:, None] * pairs.dr
+    mi, mj = mass[pairs.i][:, None], mass[pairs.j][:, None]
+    to_i = jnp.where(fi[:, None], a, -a * mj / mi)
+    to_j = jnp.where(fj[:, None], a, -a * mi / mj)
+    return PairTerms(to_i, to_j)
