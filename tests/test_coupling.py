@@ -158,6 +158,27 @@ def test_gas_and_driven_body_conserve_momentum():
     assert np.linalg.norm(gained - impulse) < 0.01 * np.linalg.norm(gained)
 
 
+def test_gas_cylinder_in_its_own_frame_keeps_the_gas_out_coarse():
+    """Hard case (issue 5): gas at Mach 2.48 against the disc, in the disc's frame (the
+    bundled ``gas_cylinder_steady``) at D / dx = 10 to 0.3 ms, float32.  No gas particle
+    inside the disc in any frame (without the case's repulsive barrier 42 were inside by
+    0.05 ms at D / dx = 20), finite drag, and a detached bow shock.  Measured here: standoff
+    58 mm, nose pressure 7.0e5 Pa (Pitot 8.40e5: -16.5 %)."""
+    from quanta_jax.validation.gas_cylinder import (
+        PITOT,
+        STANDOFF,
+        gas_cylinder,
+        steady_gas_cylinder_scene,
+    )
+
+    rows = gas_cylinder(scene=steady_gas_cylinder_scene(0.02, t_end=3e-4))["rows"]
+    assert max(m["inside"] for m in rows) == 0
+    assert all(np.isfinite(m["cd"]) for m in rows)
+    last = rows[-1]
+    assert 0.03 < last["standoff"] < 1.15 * STANDOFF
+    assert abs(last["nose_pressure"] / PITOT - 1) < 0.2
+
+
 @pytest.fixture(scope="module")
 def surge_on_plate():
     from quanta_jax.validation.coupling import breaking_plate

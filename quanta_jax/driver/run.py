@@ -60,22 +60,27 @@ def make_chunk(sim: Simulation):
 def reallocate_list(fns, r_start, r_end, overflowed=None):
     """A bigger neighbour buffer, sized from the end-of-chunk positions so a compressing
     flow gets room for where it is going, and grown until the chunk's start fits too.
-    ``overflowed`` is the list at the chunk's end: if its pair buffer overflowed, the new
-    one is at least 25 % bigger (a flow whose pair count peaks inside the chunk needs more
-    than either end); if only the cell list did (a compressing gas packs more particles
-    into a cell), the fresh allocation alone sizes both, so the pair buffer does not
-    compound by 25 % per chunk."""
-    old_capacity = (overflowed.idx.shape[1]
-                    if overflowed is not None and pair_buffer_overflowed(overflowed) else 0)
+    ``overflowed`` is the list at the chunk's end.  The redone chunk must get further, so
+    whichever buffer overflowed grows by at least 25 %: the pair buffer (a flow whose pair
+    count peaks inside the chunk needs more than either end), or only jax-md's cell slots
+    (a compressing gas packs more particles into a cell; growing the pair buffer by 25 %
+    per chunk for that compounded it to 12 times the pairs a Mach 2.5 bow shock needs)."""
+    old_capacity, old_cells = 0, 0
+    if overflowed is not None:
+        if pair_buffer_overflowed(overflowed):
+            old_capacity = overflowed.idx.shape[1]
+        elif overflowed.cell_list_capacity is not None:
+            old_cells = overflowed.cell_list_capacity
     finite = bool(np.isfinite(np.asarray(r_end)).all())
     r_size = r_end if finite else r_start
     n = r_size.shape[0]
     for _ in range(MAX_REALLOCATIONS):
         nbrs = fns.allocate(r_size)
-        short = int(np.ceil(1.25 * old_capacity)) - nbrs.idx.shape[1]
-        if short > 0:
-            # jax-md's extra_capacity counts pairs per particle (and cell slots)
-            nbrs = fns.allocate(r_size, extra_capacity=-(-short // n))
+        # jax-md's extra_capacity adds cell slots, and as many pairs per particle
+        extra = max(int(np.ceil(1.25 * old_cells)) - (nbrs.cell_list_capacity or 0),
+                    -(-(int(np.ceil(1.25 * old_capacity)) - nbrs.idx.shape[1]) // n), 0)
+        if extra:
+            nbrs = fns.allocate(r_size, extra_capacity=extra)
         if not bool(fns.update(r_start, nbrs).did_buffer_overflow):
             return nbrs
         old_capacity = nbrs.idx.shape[1]
@@ -90,6 +95,22 @@ def reallocate(sim: Simulation, start_state, end_state, overflowed=None):
 def _capacity(nbrs) -> int:
     lists = nbrs if isinstance(nbrs, tuple) else (nbrs,)
     return sum(int(n.idx.shape[1]) for n in lists if n is not None)
+
+
+def _which(nbrs) -> str:
+    """Which buffers overflowed: the pair buffer, jax-md's cell list, or both."""
+    lists = nbrs if isinstance(nbrs, tuple) else (nbrs,)
+    over = [n for n in lists if n is not None and bool(n.did_buffer_overflow)]
+    pairs = any(pair_buffer_overflowed(n) for n in over)
+    cells = any(not pair_buffer_overflowed(n) for n in over)
+    return " and ".join(w for w, f in (("pair buffer", pairs), ("cell list", cells)) if f)
+
+
+def _pairs_found(nbrs) -> int:
+    """Pairs the lists hold (not their buffer size, which has spare room)."""
+    lists = nbrs if isinstance(nbrs, tuple) else (nbrs,)
+    return sum(int(jnp.sum(n.idx[0] < n.reference_position.shape[0])) for n in lists
+               if n is not None)
 
 
 def _frame(fields, sim, state, nbrs):
@@ -165,10 +186,26 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
         for c in range(1, sim.n_chunks + 1):
             tc = time.perf_counter()
             new_state, new_nbrs = chunk(state, nbrs, params)
+            redone = 0
             while _overflowed(new_nbrs):
                 reallocations += 1
+                redone += 1
                 if reallocations > MAX_REALLOCATIONS * sim.n_chunks:
                     raise RuntimeError("neighbour buffer keeps overflowing")
+                if redone > MAX_REALLOCATIONS:
+                    # each redo had a buffer 25 % bigger: no flow compresses that fast, but
+                    # a particle with a non-finite position overflows any cell list
+                    msg = (f"run stopped in chunk {c} (t = {float(state.t):.6g} s): the "
+                           f"neighbour list overflowed {redone} times in this chunk although "
+                           "it grew by 25 % each time; most likely the run went unstable "
+                           "inside the chunk (a non-finite position fills a cell list), or "
+                           "particles are clumping: lower numerics.cfl or check the wall "
+                           "and coupling set-up.")
+                    if writer:
+                        writer.write_last_good(state)
+                        msg += f" Last good state (step {int(state.step)}) saved in {out}."
+                    status, message = "unstable", msg
+                    raise InstabilityError(msg, int(state.step), [])
                 if sim.reallocate is not None:
                     state, nbrs = sim.reallocate(sim, state, new_state, nbrs, new_nbrs)
                 else:
@@ -177,11 +214,11 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
                         state = sim.adapt(state, nbrs, bigger)
                     nbrs = bigger
                 if log:
-                    log(f"  neighbour buffer overflowed in chunk {c}: reallocated to "
-                        f"{_capacity(nbrs)} pairs, chunk redone")
-                if _capacity(nbrs) > MAX_PAIRS_PER_PARTICLE * sim.state.n:
+                    log(f"  neighbour buffer overflowed in chunk {c} ({_which(new_nbrs)}): "
+                        f"reallocated to {_capacity(nbrs)} pairs, chunk redone")
+                if _pairs_found(nbrs) > MAX_PAIRS_PER_PARTICLE * sim.state.n:
                     msg = (f"run stopped in chunk {c} (t = {float(state.t):.6g} s): the "
-                           f"neighbour list needs {_capacity(nbrs)} pairs, more than "
+                           f"neighbour list holds {_pairs_found(nbrs)} pairs, more than "
                            f"{MAX_PAIRS_PER_PARTICLE} per particle: particles are clumping "
                            "(typically fluid piling up against a body or wall that gives it "
                            "no kernel support, or a time step too large for the impact "

@@ -2,7 +2,12 @@
 (``quanta_jax/scenes/cases/gas_cylinder.toml``; reference numbers from gas dynamics in
 ``docs/reference-data.md``).
 
-Measured per frame, from the disc's frame of reference:
+The same disc in its own frame of reference, fixed in a supersonic stream
+(``gas_cylinder_steady.toml``: inflow at 927.9 m/s, frozen outflow, periodic across), lets the
+bow shock settle; the closed box ends QUANTA's set-up before it does.
+
+Measured per frame, from the disc's frame of reference (``upstream`` is the side the gas
+comes from: +x for the moving disc, -x for the fixed one in the stream):
 
 * drag coefficient C_d = D / (0.5 rho_inf V^2 2R), D the fluid's force on the disc;
 * nose pressure: the largest pressure of the fluid particles within one spacing of the
@@ -15,6 +20,7 @@ Measured per frame, from the disc's frame of reference:
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -35,11 +41,13 @@ def gas_cylinder_scene(coupling="dummy_particle_coupling", dx=1 / 150, precision
     return sc.replace(effects=effects).with_numerics(dx=dx, precision=precision)
 
 
-def frame_measures(frame, kind, dx) -> dict:
+def frame_measures(frame, kind, dx, upstream=1.0) -> dict:
     fluid = kind == 0
+    if "active" in frame:  # open boundaries: spare particles are parked, not gas
+        fluid = fluid & frame["active"].astype(bool)
     r, rho, p = frame["r"][fluid], frame["rho"][fluid], frame["p"][fluid]
     c = frame["disc_r"][0]
-    rel = r - c
+    rel = (r - c) * np.array([upstream, 1.0])
     dist = np.linalg.norm(rel, axis=1)
     ahead = (np.abs(rel[:, 1]) < 1.5 * dx) & (rel[:, 0] > R)
     x = rel[ahead, 0] - R
@@ -49,32 +57,56 @@ def frame_measures(frame, kind, dx) -> dict:
     standoff = float(x[below[0]]) if len(below) else float("nan")
     behind = (x > 1.5 * dx) & (x < 0.5 * standoff)
     q = 0.5 * RHO_INF * V * V * 2 * R
-    return {"t": float(frame["t"]), "cd": float(-frame["body_fluid_force"][0, 0] / q),
+    return {"t": float(frame["t"]),
+            "cd": float(-upstream * frame["body_fluid_force"][0, 0] / q),
             "nose_pressure": float(p_l[x < 3 * dx].max()) if np.any(x < 3 * dx) else np.nan,
             "standoff": standoff,
             "density_behind": float(np.median(rho_l[behind])) if behind.any() else np.nan,
             "inside": int(np.sum(dist < R))}
 
 
-def gas_cylinder(coupling="dummy_particle_coupling", dx=1 / 150, precision="float32"):
+def steady_gas_cylinder_scene(dx=0.01, precision="float32", t_end=6e-4):
+    """The bundled body-frame case at spacing ``dx``; its pool of spare particles (sized at
+    dx = 0.01, where the shock layer had taken in 270 more than it let out by 0.6 ms)
+    scales with the particle count."""
+    sc = load_case("gas_cylinder_steady")
+    ob = sc.open_boundary
+    pool = int(round(ob.pool * (sc.numerics.dx / dx) ** 2))
+    return sc.replace(open_boundary=dataclasses.replace(ob, pool=pool)).with_numerics(
+        dx=dx, precision=precision, t_end=t_end)
+
+
+def gas_cylinder(coupling="dummy_particle_coupling", dx=1 / 150, precision="float32",
+                 scene=None):
+    """Run QUANTA's set-up (or ``scene``, a fixed disc in a stream along +x) and measure
+    every frame."""
     from quanta_jax.driver.run import run
 
+    sc = gas_cylinder_scene(coupling, dx, precision) if scene is None else scene
+    upstream = 1.0 if scene is None else -1.0
     t0 = time.perf_counter()
-    res = run(gas_cylinder_scene(coupling, dx, precision), progress=False, log=None)
+    res = run(sc, progress=False, log=None)
     wall = time.perf_counter() - t0
     kind = np.asarray(res.simulation.state.fluid.kind)
-    rows = [frame_measures(f, kind, dx) for f in res.frames[1:]]
+    rows = [frame_measures(f, kind, sc.numerics.dx, upstream) for f in res.frames[1:]]
     return {"rows": rows, "particles": int(np.sum(kind == 0)), "steps": res.log["steps"],
             "wall_s": wall}
 
 
 def validate_gas_cylinder(tier="coarse", precision="float32") -> bool:
+    """QUANTA's set-up with both couplings, then the disc in its own frame (dummy coupling
+    with the repulsive barrier) at D/dx = 20 to 0.6 ms; pass: the goals met by the last
+    frame of QUANTA's set-up with the dummy coupling, and of the disc in its own frame."""
     dx = {"coarse": 1 / 150, "full": 1 / 300, "study": 1 / 300}[tier]
     ok = True
-    for coupling in ("dummy_particle_coupling", "momentum_exchange_coupling"):
-        out = gas_cylinder(coupling, dx, precision)
+    runs = [(c, lambda c=c: gas_cylinder(c, dx, precision))
+            for c in ("dummy_particle_coupling", "momentum_exchange_coupling")]
+    runs.append(("dummy_particle_coupling, disc's frame (gas_cylinder_steady)",
+                 lambda: gas_cylinder(scene=steady_gas_cylinder_scene(0.01, precision))))
+    for coupling, go in runs:
+        out = go()
         last = out["rows"][-1]
-        print(f"gas cylinder, {coupling}: D/dx = {2 * R / dx:.0f}, {out['particles']} gas "
+        print(f"gas cylinder, {coupling}: {out['particles']} gas "
               f"particles, {out['steps']} steps, {precision}, wall {out['wall_s']:.0f} s")
         print("| t [ms] | C_d | nose p [Pa] | standoff [mm] | rho behind shock | inside |")
         print("|---|---|---|---|---|---|")
@@ -88,6 +120,6 @@ def validate_gas_cylinder(tier="coarse", precision="float32") -> bool:
         print(f"  at t = {1e3 * last['t']:.2f} ms vs C_d {CD_QUANTA}, Pitot {PITOT:.3g} Pa, "
               f"standoff {1e3 * STANDOFF:.0f} mm, jump {DENSITY_JUMP}, no particle inside "
               f"-> {'PASS' if met else 'FAIL'}")
-        if coupling == "dummy_particle_coupling":
+        if coupling.startswith("dummy_particle_coupling"):
             ok &= met
     return ok
