@@ -97,6 +97,14 @@ def _capacity(nbrs) -> int:
     return sum(int(n.idx.shape[1]) for n in lists if n is not None)
 
 
+def _stop(writer, out, state, msg: str):
+    """Keep the last good state on disk and raise :class:`InstabilityError` with ``msg``."""
+    if writer:
+        writer.write_last_good(state)
+        msg += f" Last good state (step {int(state.step)}) saved in {out}."
+    raise InstabilityError(msg, int(state.step), [])
+
+
 def _which(nbrs) -> str:
     """Which buffers overflowed: the pair buffer, jax-md's cell list, or both."""
     lists = nbrs if isinstance(nbrs, tuple) else (nbrs,)
@@ -195,17 +203,13 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
                 if redone > MAX_REALLOCATIONS:
                     # each redo had a buffer 25 % bigger: no flow compresses that fast, but
                     # a particle with a non-finite position overflows any cell list
-                    msg = (f"run stopped in chunk {c} (t = {float(state.t):.6g} s): the "
-                           f"neighbour list overflowed {redone} times in this chunk although "
-                           "it grew by 25 % each time; most likely the run went unstable "
-                           "inside the chunk (a non-finite position fills a cell list), or "
-                           "particles are clumping: lower numerics.cfl or check the wall "
-                           "and coupling set-up.")
-                    if writer:
-                        writer.write_last_good(state)
-                        msg += f" Last good state (step {int(state.step)}) saved in {out}."
-                    status, message = "unstable", msg
-                    raise InstabilityError(msg, int(state.step), [])
+                    _stop(writer, out, state,
+                          f"run stopped in chunk {c} (t = {float(state.t):.6g} s): the "
+                          f"neighbour list overflowed {redone} times in this chunk although "
+                          "it grew by 25 % each time; most likely the run went unstable "
+                          "inside the chunk (a non-finite position fills a cell list), or "
+                          "particles are clumping: lower numerics.cfl or check the wall "
+                          "and coupling set-up.")
                 if sim.reallocate is not None:
                     state, nbrs = sim.reallocate(sim, state, new_state, nbrs, new_nbrs)
                 else:
@@ -217,17 +221,13 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
                     log(f"  neighbour buffer overflowed in chunk {c} ({_which(new_nbrs)}): "
                         f"reallocated to {_capacity(nbrs)} pairs, chunk redone")
                 if _pairs_found(nbrs) > MAX_PAIRS_PER_PARTICLE * sim.state.n:
-                    msg = (f"run stopped in chunk {c} (t = {float(state.t):.6g} s): the "
-                           f"neighbour list holds {_pairs_found(nbrs)} pairs, more than "
-                           f"{MAX_PAIRS_PER_PARTICLE} per particle: particles are clumping "
-                           "(typically fluid piling up against a body or wall that gives it "
-                           "no kernel support, or a time step too large for the impact "
-                           "speed).")
-                    if writer:
-                        writer.write_last_good(state)
-                        msg += f" Last good state (step {int(state.step)}) saved in {out}."
-                    status, message = "unstable", msg
-                    raise InstabilityError(msg, int(state.step), [])
+                    _stop(writer, out, state,
+                          f"run stopped in chunk {c} (t = {float(state.t):.6g} s): the "
+                          f"neighbour list holds {_pairs_found(nbrs)} pairs, more than "
+                          f"{MAX_PAIRS_PER_PARTICLE} per particle: particles are clumping "
+                          "(typically fluid piling up against a body or wall that gives it "
+                          "no kernel support, or a time step too large for the impact "
+                          "speed).")
                 new_state, new_nbrs = chunk(state, nbrs, params)
             if c == 1:
                 compile_time = time.perf_counter() - tc
@@ -239,7 +239,6 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
                 if writer:
                     writer.write_last_good(good)
                     msg += f" Last good state (step {int(good.step)}) saved in {out}:/last_good."
-                status, message = "unstable", msg
                 raise InstabilityError(msg, step, worst)
             state, nbrs = new_state, new_nbrs
             bar.update(sim.chunk_steps, float(state.t))
@@ -256,6 +255,9 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
                     log(f"  settled at t = {float(state.t):.6g} s (kinetic / strain energy < "
                         f"{num.stop_kinetic_ratio:g})")
                 break
+    except InstabilityError as err:
+        status, message = "unstable", str(err)
+        raise
     except KeyboardInterrupt:
         status, message = "interrupted", f"interrupted at t = {float(state.t):.6g} s"
         raise
