@@ -59,8 +59,13 @@ def neighbour_list(domain: Domain, cutoff: float, skin: float,
 
 
 def pair_buffer_overflowed(nbrs) -> bool:
-    """Did the pair buffer itself overflow (not only jax-md's cell list)?"""
+    """Did the pair buffer overflow?"""
     return bool(int(nbrs.error.code) & int(partition.PartitionErrorCode.NEIGHBOR_LIST_OVERFLOW))
+
+
+def cell_list_overflowed(nbrs) -> bool:
+    """Did jax-md's cell list overflow (more particles in a cell than it has slots)?"""
+    return bool(int(nbrs.error.code) & int(partition.PartitionErrorCode.CELL_LIST_OVERFLOW))
 
 
 @pytree_dataclass

@@ -16,7 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from quanta_jax.core.neighbours import pair_buffer_overflowed
+from quanta_jax.core.neighbours import cell_list_overflowed, pair_buffer_overflowed
 from quanta_jax.driver.guards import InstabilityError, diagnose, is_healthy
 from quanta_jax.driver.progress import Progress
 from quanta_jax.driver.simulation import Simulation, prepare
@@ -69,7 +69,7 @@ def reallocate_list(fns, r_start, r_end, overflowed=None):
     if overflowed is not None:
         if pair_buffer_overflowed(overflowed):
             old_capacity = overflowed.idx.shape[1]
-        elif overflowed.cell_list_capacity is not None:
+        if cell_list_overflowed(overflowed):
             old_cells = overflowed.cell_list_capacity
     finite = bool(np.isfinite(np.asarray(r_end)).all())
     r_size = r_end if finite else r_start
@@ -108,9 +108,9 @@ def _stop(writer, out, state, msg: str):
 def _which(nbrs) -> str:
     """Which buffers overflowed: the pair buffer, jax-md's cell list, or both."""
     lists = nbrs if isinstance(nbrs, tuple) else (nbrs,)
-    over = [n for n in lists if n is not None and bool(n.did_buffer_overflow)]
-    pairs = any(pair_buffer_overflowed(n) for n in over)
-    cells = any(not pair_buffer_overflowed(n) for n in over)
+    lists = [n for n in lists if n is not None]
+    pairs = any(pair_buffer_overflowed(n) for n in lists)
+    cells = any(cell_list_overflowed(n) for n in lists)
     return " and ".join(w for w, f in (("pair buffer", pairs), ("cell list", cells)) if f)
 
 

@@ -78,12 +78,12 @@ def steady_gas_cylinder_scene(dx=0.01, precision="float32", t_end=6e-4):
 
 def gas_cylinder(coupling="dummy_particle_coupling", dx=1 / 150, precision="float32",
                  scene=None):
-    """Run QUANTA's set-up (or ``scene``, a fixed disc in a stream along +x) and measure
-    every frame."""
+    """Run QUANTA's set-up (or ``scene``) and measure every frame.  A scene with open
+    boundaries has the gas coming from -x past a fixed disc; without, the disc moves along +x."""
     from quanta_jax.driver.run import run
 
     sc = gas_cylinder_scene(coupling, dx, precision) if scene is None else scene
-    upstream = 1.0 if scene is None else -1.0
+    upstream = -1.0 if sc.open_boundary is not None else 1.0
     t0 = time.perf_counter()
     res = run(sc, progress=False, log=None)
     wall = time.perf_counter() - t0
