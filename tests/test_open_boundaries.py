@@ -59,6 +59,20 @@ def test_outflow_particles_are_parked_one_per_slot():
     assert int(out.unplaced) == 0
 
 
+def test_parking_waits_for_a_neighbour_list_rebuild():
+    """A particle past the outflow buffer is parked only when the neighbour list is rebuilt
+    anyway; until then it drifts on and the parked ones keep their slots (no jump, so no
+    rebuild is forced)."""
+    old = _state([1.29, 1.6, 0.5], [0.1, 0.1, 0.5])
+    new = old.replace(r=old.r.at[0, 0].add(0.02))
+    wait = recycle(ZONES, old.r, new, rebuild_due=False)
+    np.testing.assert_allclose(wait.r, new.r, atol=1e-12)
+    np.testing.assert_allclose(wait.v[0], [1.0, 0.0])
+    due = recycle(ZONES, old.r, new, rebuild_due=True)
+    np.testing.assert_allclose(due.r[:2], [[1.6, 0.1], [1.6, 0.3]], atol=1e-12)
+    assert int(wait.unplaced) == int(due.unplaced) == 0
+
+
 def test_ramped_inflow_buffer_takes_the_velocity_of_the_time():
     """u(y, t) = u(y) (1 - cos(pi t / T)) / 2 for t < T: at t = T / 3 a quarter of u(y), on
     the buffer particles, the one spawned and (during the ramp) the outflow buffer;

@@ -85,7 +85,7 @@ def build_coupled_step(model: CoupledModel):
     ``(fluid, discs)`` (the disc list is None without contacts) and
     :class:`~quanta_jax.core.coupled.CoupledParams`."""
     fluid_init, fluid_step = kick_drift_kick(build_rates(model.fluid), model.fluid.domain,
-                                             model.fluid.neighbours.update, model.fluid.dt,
+                                             model.fluid.neighbours, model.fluid.dt,
                                              model.fluid.open_boundary)
     disc_init, disc_step = build_disc_step(model.discs)
     dummies = model.coupling == "dummy_particle_coupling"

@@ -32,12 +32,13 @@ from quanta_jax.core.state import Kind
 from quanta_jax.physics.sph.open_boundaries import recycle
 
 
-def kick_drift_kick(rates_fn, domain, neighbour_update, dt: float, open_boundary=None):
+def kick_drift_kick(rates_fn, domain, neighbours, dt: float, open_boundary=None):
     """Returns ``init(state, nbrs, params)`` and ``step(state, nbrs, params)``.
 
     ``rates_fn(state, nbrs, params, lookahead) -> dict`` with ``dv`` and ``drho`` and,
     where the effects produce them, ``rho`` (summation density), ``drift`` (XSPH), ``dh``
     (smoothing-length rate) and ``de`` (energy equation; without it ``e`` stays constant).
+    ``neighbours``: the :class:`~quanta_jax.core.neighbours.NeighbourFns` of the fluid list;
     ``open_boundary``: None or the :class:`~quanta_jax.physics.sph.open_boundaries.
     OpenBoundaryZones` of the scene.
     """
@@ -63,9 +64,9 @@ def kick_drift_kick(rates_fn, domain, neighbour_update, dt: float, open_boundary
         state = state.replace(r=r, v=v_half, rho=state.rho + dtc * state.drho,
                               t=step_no.astype(dtc.dtype) * dtc, step=step_no)
         if open_boundary is not None:
-            state = recycle(open_boundary, r_old, state)
+            state = recycle(open_boundary, r_old, state, neighbours.rebuild_due(r, nbrs))
             v_half = state.v
-        nbrs = neighbour_update(state.r, nbrs)
+        nbrs = neighbours.update(state.r, nbrs)
         if state.h is not None:
             state = state.replace(h=state.h + dtc * state.dh)
         if state.de is not None:

@@ -185,7 +185,7 @@ def _sum_stage(ctx, names, contribution, zero, keep_terms=False):
 
 def build_step(model: StepModel):
     """``(init, step)`` for the scene's effects on the kick-drift-kick integrator."""
-    return kick_drift_kick(build_rates(model), model.domain, model.neighbours.update, model.dt,
+    return kick_drift_kick(build_rates(model), model.domain, model.neighbours, model.dt,
                            model.open_boundary)
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Callable, NamedTuple
 
+import jax
 import jax.numpy as jnp
 from jax.ops import segment_sum
 from jax_md import partition, space
@@ -23,11 +24,13 @@ from quanta_jax.core.space import Domain
 
 @dataclasses.dataclass(frozen=True)
 class NeighbourFns:
-    """``allocate(r, extra_capacity=0)`` (outside jit) and ``update(r, nbrs)`` (inside jit)."""
+    """``allocate(r, extra_capacity=0)`` (outside jit), ``update(r, nbrs)`` (inside jit) and
+    ``rebuild_due(r, nbrs)``: will ``update`` rebuild the list at positions ``r``?"""
 
     allocate: Callable
     update: Callable
     cutoff: float
+    rebuild_due: Callable
 
 
 def neighbour_list(domain: Domain, cutoff: float, skin: float,
@@ -55,7 +58,12 @@ def neighbour_list(domain: Domain, cutoff: float, skin: float,
     def update(r, nbrs):
         return fn.update(to_box(r), nbrs)
 
-    return NeighbourFns(allocate, update, cutoff)
+    def rebuild_due(r, nbrs):
+        # jax-md's own test: some particle moved more than half the skin since the last build
+        d = jax.vmap(disp)(to_box(r), nbrs.reference_position)
+        return jnp.any(jnp.sum(d * d, axis=-1) > (0.5 * skin) ** 2)
+
+    return NeighbourFns(allocate, update, cutoff, rebuild_due)
 
 
 def pair_buffer_overflowed(nbrs) -> bool:

@@ -162,6 +162,7 @@ def prepare_coupled(scene: Scene) -> Simulation:
     model = CoupledModel(fluid=model_f, discs=disc_model(ss, dt / substeps, domain, dfns),
                          coupling=coupling, substeps=substeps, particle_radius=0.5 * num.dx)
     init, step = build_coupled_step(model)
+    init = jax.jit(init)  # op by op it compiles hundreds of small kernels
     state = CoupledState(fluid=fstate, discs=dstate, dummies=body)
     nbrs = (model_f.neighbours.allocate(fstate.r), dnbrs)
     state = init(state, nbrs, params)

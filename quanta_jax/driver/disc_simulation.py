@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -182,6 +183,7 @@ def prepare_discs(scene: Scene) -> Simulation:
     state, nfns, nbrs = contact_neighbours(scene, discs, state, domain)
     model = disc_model(scene, dt, domain, nfns)
     init, step = build_disc_step(model)
+    init = jax.jit(init)  # op by op it compiles hundreds of small kernels
     state = init(state, nbrs, params)
     # a disc crossing a fifth of its radius in one step has outrun any contact
     max_speed = 0.2 * jnp.asarray(discs["radii"].min(), dtype) / dt

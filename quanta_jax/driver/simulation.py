@@ -5,6 +5,7 @@ import dataclasses
 import math
 from fractions import Fraction
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -253,6 +254,7 @@ def prepare(scene: Scene) -> Simulation:
     model = step_model(scene, dt)
     domain, nfns, h = model.domain, model.neighbours, model.h
     init, step = build_step(model)
+    init = jax.jit(init)  # op by op it compiles hundreds of small kernels
     nbrs = nfns.allocate(state.r)
     state = init(state, nbrs, params)
     rest = params.rest_density

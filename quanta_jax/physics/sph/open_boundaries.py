@@ -22,7 +22,12 @@ Each particle's zone follows from its x alone:
 
 When an inflow particle crosses x_in it becomes fluid and a spare particle takes its place
 at x - L (same y), so the buffer lattice is continued exactly (Federico's creation rule).
-An outflow particle that passes x_out + L is parked.  The particle count never changes, so
+An outflow particle that passes x_out + L is parked at the next neighbour-list rebuild (or
+spawn): a parking jump forces a rebuild, and outflow particles leave one by one, so parking
+each at once rebuilt the list at about every other step (measured: 56 rebuilds in 130 steps of
+the viscous cylinder, against about 13 that the skin needs).  Until then it drifts on beyond
+the buffer, out of reach of the interior, and at most half a skin, since its own move
+triggers the rebuild.  The particle count never changes, so
 the step compiles once; a pool that runs dry (or a parking lattice that fills) is counted in
 ``ParticleState.unplaced`` and stops the run (``driver.guards``), never silently.
 """
@@ -105,12 +110,13 @@ def parked(zones: OpenBoundaryZones, r):
     return r[:, 0] >= zones.park_x
 
 
-def recycle(zones: OpenBoundaryZones, r_old, state):
+def recycle(zones: OpenBoundaryZones, r_old, state, rebuild_due=True):
     """Create and remove particles after a drift from ``r_old`` to ``state.r``.
 
     Each particle that crossed x_in is followed by a spare one spawned at x - L with the
-    inflow velocity and the imposed inflow density (or the crossing particle's); each that
-    left the outflow buffer is parked; particles in the outflow buffer take the imposed
+    inflow velocity and the imposed inflow density (or the crossing particle's); those that
+    left the outflow buffer are parked when the neighbour list is rebuilt anyway
+    (``rebuild_due``, or a spawn this step); particles in the outflow buffer take the imposed
     outflow density.  During a ramp, the inflow buffer (and until its end the outflow
     buffer) takes the inflow velocity of the time.  Spawned and parked particles get zero
     rates.  ``state.unplaced``
@@ -133,7 +139,8 @@ def recycle(zones: OpenBoundaryZones, r_old, state):
     spawned = jnp.zeros(n, bool).at[dst].set(True, mode="drop")
 
     # the rest of the pool fills the parking lattice in index order
-    stay = pool & ~spawned
+    park_now = rebuild_due | jnp.any(pair)
+    stay = pool & ~spawned & (park_now | was_parked)
     rank = jnp.cumsum(stay) - 1
     fits = stay & (rank < zones.park_slots)
     slots = jnp.stack(zones.slot_xy(rank), axis=-1).astype(state.r.dtype)
