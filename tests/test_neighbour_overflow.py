@@ -1,10 +1,14 @@
 """Neighbour-list overflow is never silent: a compressing scene overflows the pair buffer,
 the run loop reallocates from the end-of-chunk positions and redoes the chunk, and the
-result equals a run that had a big enough buffer from the start."""
+result equals a run that had a big enough buffer from the start; a particle that goes
+non-finite (it overflows any cell list) stops the run naming it, instead of reallocating
+for ever."""
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 from quanta_jax.core.neighbours import count_pairs
+from quanta_jax.driver.guards import InstabilityError
 from quanta_jax.driver.run import run
 from quanta_jax.driver.simulation import prepare
 from quanta_jax.scenes.model import Group, Material, Numerics, Scene, SceneDomain
@@ -53,13 +57,19 @@ def test_overflow_is_detected_reallocated_and_redone():
     assert np.sum(d < sim.model.neighbours.cutoff) == count_pairs(
         sim.model.domain, r, sim.model.neighbours.cutoff)
 
-
-def test_compressed_density_follows_continuity():
-    sim = compressing_simulation()
-    res = run(sim, progress=False, log=None)
+    # and the redone chunks compute the right physics: the density follows continuity
     t = float(res.state.t)
     exact = 1000.0 / (1 - SHRINK * t / T) ** 2  # rho (area)^-1 with area ~ (1 - SHRINK t/T)^2
     r0 = np.asarray(sim.state.r)
     interior = np.all(np.abs(r0 - 0.5) < 0.3, axis=1)
     rho = np.asarray(res.state.rho)[interior]
     assert np.max(np.abs(rho / exact - 1)) < 0.02
+
+
+def test_non_finite_particle_stops_the_run_instead_of_reallocating(tmp_path):
+    sim = compressing_simulation()
+    sim.state = sim.state.replace(v=sim.state.v.at[7].set(jnp.nan))
+    with pytest.raises(InstabilityError) as err:
+        run(sim, out=tmp_path / "nan.h5", progress=False, log=None)
+    assert "unstable at step 1 " in str(err.value) and "#7 at" in str(err.value)
+    assert err.value.particles[0] == 7

@@ -105,6 +105,22 @@ def _stop(writer, out, state, msg: str):
     raise InstabilityError(msg, int(state.step), [])
 
 
+def _unstable(sim, writer, out, state, nbrs, c, new_state, always=False):
+    """Replay chunk ``c`` from its good start ``state`` one step at a time; raise
+    :class:`InstabilityError` naming the first bad step and particles, with the last good
+    state on disk.  If every step checks out, raise only when ``always``."""
+    found = diagnose(sim, state, nbrs, sim.chunk_steps)
+    if found is None and not always:
+        return
+    msg, step, worst, good = found if found else (
+        f"run went unstable in chunk {c} (steps {int(state.step)}-"
+        f"{int(new_state.step)})", None, [], state)
+    if writer:
+        writer.write_last_good(good)
+        msg += f" Last good state (step {int(good.step)}) saved in {out}:/last_good."
+    raise InstabilityError(msg, step, worst)
+
+
 def _which(nbrs) -> str:
     """Which buffers overflowed: the pair buffer, jax-md's cell list, or both."""
     lists = nbrs if isinstance(nbrs, tuple) else (nbrs,)
@@ -200,16 +216,20 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
                 redone += 1
                 if reallocations > MAX_REALLOCATIONS * sim.n_chunks:
                     raise RuntimeError("neighbour buffer keeps overflowing")
+                if redone in (2, MAX_REALLOCATIONS + 1):
+                    # a particle with a non-finite position overflows any cell list, however
+                    # big: at the second redo, and before giving up, replay the chunk step
+                    # by step to name it
+                    _unstable(sim, writer, out, state, nbrs, c, new_state)
                 if redone > MAX_REALLOCATIONS:
-                    # each redo had a buffer 25 % bigger: no flow compresses that fast, but
-                    # a particle with a non-finite position overflows any cell list
+                    # each redo had a buffer 25 % bigger: no flow compresses that fast
                     _stop(writer, out, state,
                           f"run stopped in chunk {c} (t = {float(state.t):.6g} s): the "
                           f"neighbour list overflowed {redone} times in this chunk although "
-                          "it grew by 25 % each time; most likely the run went unstable "
-                          "inside the chunk (a non-finite position fills a cell list), or "
-                          "particles are clumping: lower numerics.cfl or check the wall "
-                          "and coupling set-up.")
+                          "it grew by 25 % each time, and a step-by-step replay found no "
+                          "non-finite or escaped particle: particles are clumping (fluid "
+                          "piling up against a body or wall without kernel support): "
+                          "lower numerics.cfl or check the wall and coupling set-up.")
                 if sim.reallocate is not None:
                     state, nbrs = sim.reallocate(sim, state, new_state, nbrs, new_nbrs)
                 else:
@@ -232,14 +252,7 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
             if c == 1:
                 compile_time = time.perf_counter() - tc
             if not bool(healthy(new_state)):
-                found = diagnose(sim, state, nbrs, sim.chunk_steps)
-                msg, step, worst, good = found if found else (
-                    f"run went unstable in chunk {c} (steps {int(state.step)}-"
-                    f"{int(new_state.step)})", None, [], state)
-                if writer:
-                    writer.write_last_good(good)
-                    msg += f" Last good state (step {int(good.step)}) saved in {out}:/last_good."
-                raise InstabilityError(msg, step, worst)
+                _unstable(sim, writer, out, state, nbrs, c, new_state, always=True)
             state, nbrs = new_state, new_nbrs
             bar.update(sim.chunk_steps, float(state.t))
             settled = _settled(sim, budget, state, nbrs)

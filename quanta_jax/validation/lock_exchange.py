@@ -16,7 +16,9 @@ count.  Speeds are least-squares slopes of front distance from the gate over the
 where that distance lies in [0.5 H, 1.75 H] (past the start-up acceleration, before the end
 wall at 2.5 H).  Gravity is ramped in over t_d = 0.1 s (a smooth ramp whose integral lags a
 sudden start by t_d / 2), so the theory lines start at t = t_d / 2.
-Penetrations: fluid particles outside the tank interior, counted over all frames.
+Penetrations: fluid particles outside the tank interior, counted over all frames; of those,
+``past_wall_row`` counts the ones more than dx / 2 outside, beyond the first row of wall
+particles (through the wall rather than into the half-spacing in front of it).
 """
 from __future__ import annotations
 
@@ -59,20 +61,22 @@ def front_history(result) -> dict:
     heavy = (kind == Kind.FLUID) & (mat == sim.scene.material_index("heavy"))
     fluid = kind == Kind.FLUID
     dx = sim.scene.numerics.dx
-    t, d_light, d_heavy, penetrations, finite = [], [], [], 0, True
+    t, d_light, d_heavy, penetrations, past_row, finite = [], [], [], 0, 0, True
     for fr in result.frames:
         r = fr["r"]
         finite &= bool(np.isfinite(r).all() and np.isfinite(fr["rho"]).all())
         rf = r[fluid]
-        penetrations += int(np.sum((rf[:, 0] < 0) | (rf[:, 0] > L) | (rf[:, 1] < 0)
-                                   | (rf[:, 1] > H)))
+        # distance outside the tank interior (0 inside)
+        out = np.maximum(np.maximum(-rf, rf - np.array([L, H])), 0.0).max(axis=1)
+        penetrations += int(np.sum(out > 0))
+        past_row += int(np.sum(out > 0.5 * dx))
         top = light & (r[:, 1] > H - BAND)
         bottom = heavy & (r[:, 1] < BAND)
         t.append(fr["t"])
         d_light.append(_front(r[top, 0], dx, +1) - X_GATE)
         d_heavy.append(X_GATE - _front(r[bottom, 0], dx, -1))
     return {"t": np.array(t), "light": np.array(d_light), "heavy": np.array(d_heavy),
-            "penetrations": penetrations, "finite": finite}
+            "penetrations": penetrations, "past_wall_row": past_row, "finite": finite}
 
 
 def front_speed(t, d):
@@ -141,7 +145,8 @@ def validate_lock_exchange(tier="full", precision="float32") -> bool:
             fr = e[f"fr_{f}"]
             print(f"  {f} front: Fr = {fr:.3f} (theory {theory}, {fr / theory - 1:+.1%}), "
                   f"U = {fr * U_SCALE:.3f} m/s")
-        print(f"  penetrations {e['penetrations']}, finite {e['finite']}")
+        print(f"  penetrations {e['penetrations']} (past the first wall row "
+              f"{e['past_wall_row']}), finite {e['finite']}")
         ok &= e["finite"] and e["penetrations"] == 0 and e["fr_heavy"] > e["fr_light"]
         curves.append((f"dx = {dx * 1e3:g} mm", e))
     out = front_figure(curves, Path("docs/figures") / f"lock_exchange_fronts_{tier}.png")
