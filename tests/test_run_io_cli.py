@@ -128,3 +128,17 @@ def test_disc_instability_names_step_discs_cause_and_keeps_last_good(tmp_path):
         assert f["last_good"].attrs["step"] < err.value.step
         assert np.all(np.isfinite(f["last_good/u"][()]))
         assert "bonds/intact" in f["last_good"] and "energy/damping" in f["last_good"]
+
+
+def test_clumped_particles_are_named_as_the_cause():
+    """Two fluid particles on one point (the end state of a pairing or barrier-pocket
+    clump: no kernel-gradient repulsion is left between them) make the next step non-finite;
+    the message names the pair instead of blaming the time step."""
+    from quanta_jax.driver.simulation import prepare
+
+    sim = prepare(small_tank(t_end=0.1, output_every=0.1))
+    sim.state = sim.state.replace(r=sim.state.r.at[5].set(sim.state.r[6]))
+    with pytest.raises(InstabilityError) as err:
+        q.run(sim, progress=False, log=None)
+    msg = str(err.value)
+    assert "clumped onto one point" in msg and ("#5 and #6" in msg or "#6 and #5" in msg)

@@ -138,7 +138,10 @@ def _describe(sim, prev, state, finite, variation, escaped, bad):
     vmax, cmax = float(speed.max()), float(np.max(np.asarray(sim.params.sound_speed)))
     if (variation > sim.max_variation).any():
         what.append(f"density off rest by up to {100 * np.nanmax(variation):.0f} %")
-    if vmax > 0.3 * cmax:
+    clumped = _coincident(r, worst, sim.model.h)
+    if clumped:
+        cause = clumped
+    elif vmax > 0.3 * cmax:
         cause = (f"flow speed {vmax:.3g} m/s reached Mach {vmax / cmax:.2f} of the sound speed "
                  f"{cmax:.3g} m/s: raise materials[].sound_speed to >= 10x the flow speed")
     elif escaped.any():
@@ -150,6 +153,27 @@ def _describe(sim, prev, state, finite, variation, escaped, bad):
     msg = (f"run went unstable at step {step} (t = {float(state.t):.6g} s): {'; '.join(what)}. "
            f"Worst particles: {rows}. Likely cause: {cause}.")
     return msg, step, worst.tolist(), prev
+
+
+def _coincident(r, worst, h) -> str:
+    """Pairs among the ``worst`` particles' nearest neighbours closer than h / 1000 in the
+    last good positions ``r``, as a sentence, or ''.  Two particles at one point have no
+    kernel-gradient repulsion left (dW/dr -> 0 as r -> 0), so nothing parts them."""
+    found = []
+    for i in worst:
+        d = np.linalg.norm(r - r[i], axis=1)
+        d[i] = np.inf
+        j = int(np.argmin(d))
+        if d[j] < 1e-3 * h and (j, int(i)) not in found:
+            found.append((int(i), j))
+    if not found:
+        return ""
+    pairs = ", ".join(f"#{i} and #{j} ({np.linalg.norm(r[i] - r[j]):.2g} m apart)"
+                      for i, j in found)
+    return (f"particles clumped onto one point: {pairs}, against a smoothing length of "
+            f"{h:.3g} m (typically fluid pressed into a pocket between wall or dummy "
+            "particles, e.g. by a repulsive barrier, or the cubic spline's pairing: try "
+            "numerics.kernel = 'wendland_c2')")
 
 
 def _describe_coupled(sim, prev, state, finite, variation, escaped, bad):
@@ -171,10 +195,12 @@ def _describe_coupled(sim, prev, state, finite, variation, escaped, bad):
                     "fifth of their radius per step")
     if escaped.any():
         what.append(f"{int(escaped.sum())} left the domain")
-    cause = (f"time step {sim.dt:.3g} s (limits: "
-             f"{', '.join(f'{k} {v:.3g} s' for k, v in sim.limits.items())}) too large for "
-             "the flow the body drives: lower numerics.cfl, or check the coupling (a body "
-             "much faster than the sound speed needs artificial viscosity)")
+    fluid_worst = [int(i) for i in worst if i < n]
+    cause = _coincident(np.asarray(prev.fluid.r), fluid_worst, sim.model.fluid.h) or (
+        f"time step {sim.dt:.3g} s (limits: "
+        f"{', '.join(f'{k} {v:.3g} s' for k, v in sim.limits.items())}) too large for "
+        "the flow the body drives: lower numerics.cfl, or check the coupling (a body "
+        "much faster than the sound speed needs artificial viscosity)")
     msg = (f"run went unstable at step {step} (t = {float(state.t):.6g} s): "
            f"{'; '.join(what)}. Worst: {rows}. Likely cause: {cause}.")
     return msg, step, worst.tolist(), prev
