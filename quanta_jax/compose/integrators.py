@@ -64,6 +64,8 @@ def kick_drift_kick(rates_fn, domain, neighbours, dt: float, open_boundary=None)
         state = state.replace(r=r, v=v_half, rho=state.rho + dtc * state.drho,
                               t=step_no.astype(dtc.dtype) * dtc, step=step_no)
         if open_boundary is not None:
+            # park only when the list is rebuilt anyway (jax-md's update repeats this test:
+            # N distances, little beside the pair sums)
             state = recycle(open_boundary, r_old, state, neighbours.rebuild_due(r, nbrs))
             v_half = state.v
         nbrs = neighbours.update(state.r, nbrs)
