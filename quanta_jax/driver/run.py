@@ -2,8 +2,10 @@
 
 Inside: ``lax.scan`` over ``chunk_steps`` steps, jitted, with the neighbour list updated
 (skin check) each step.  Outside, per chunk: neighbour-overflow check (reallocate from the
-end-of-chunk positions and redo the chunk), health check (NaN/Inf, runaway density, escaped
-particles), output frames, progress bar.  Nothing in the hot loop touches the host.
+end-of-chunk positions and redo the chunk; a chunk that overflows again is replayed step by
+step, since a non-finite particle overflows any list), health check (NaN/Inf, runaway
+density, escaped particles), output frames, progress bar.  Nothing in the hot loop touches
+the host.
 """
 from __future__ import annotations
 
