@@ -3,7 +3,9 @@ reverse-mode gradients of UCS and BTS in the mean bond strengths against central
 differences of the same smoothed model, and the peak memory of the gradient at two step
 counts (nested checkpointing).  float64.
 
-    python benchmarks/strength_gradients.py [--rel 1e-3 3e-3] [--memory-steps 750 3000]
+    python benchmarks/strength_gradients.py [--rel 1e-6 2e-6 5e-4 1e-3 3e-3]
+        [--memory-steps 750 3000] [--only compare|gradients|memory]
+    python benchmarks/strength_gradients.py --scan uniaxial tensile 2e-5 [--temperature T]
 
 Specimens: ``lab.strength.SMALL_SPECIMENS`` (genesis, ~50 discs); Lac du Bonnet
 micro-parameters with the shear strength ``SHEAR_STRENGTH`` (so that both failure modes
@@ -14,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import time
 
 import jax
 
@@ -45,29 +46,64 @@ def compare(kind):
     print(f"{kind:9s} smooth / hard - 1 = {out['smooth'] / out['hard'] - 1:+.4f}")
 
 
-def gradients(kind, rels):
-    t = specimen_test(kind)
-    p0 = t.sim.params
-    peak = S.differentiable_peak_stress(t)
+# the derivatives of the docs table: (kind, solid, strength, softmax temperature)
+CASES = (("uniaxial", SOLID, "tensile", 0.0), ("uniaxial", SOLID, "tensile", 2e6),
+         ("uniaxial", SOLID, "shear", 0.0),
+         ("brazilian", dataclasses.replace(SOLID, tensile_strength=60e6), "tensile", 2e6))
 
-    def f(st, ss):
-        return peak(S.with_strengths(p0, st, ss))
 
-    x0 = (p0.tensile_strength[0], p0.shear_strength[0])
-    t0 = time.perf_counter()
-    g = jax.jit(jax.grad(f, argnums=(0, 1)))(*x0)
-    print(f"{kind}: AD gradient {time.perf_counter() - t0:.1f} s (with compile)")
-    fj = jax.jit(f)
-    for a, name in ((0, "sigma_c"), (1, "tau_c")):
-        for rel in rels:
-            h = rel * x0[a]
-            up, dn = list(x0), list(x0)
-            up[a], dn[a] = x0[a] + h, x0[a] - h
-            fd = float((fj(*up) - fj(*dn)) / (2 * h))
-            ad = float(g[a])
-            err = abs(ad / fd - 1) if fd else float("nan")
-            print(f"  d{kind}/d{name}: AD {ad:.5g}  FD(rel {rel:g}) {fd:.5g}  |AD/FD - 1| "
-                  f"{err:.3g}")
+def peak_scan(kind, solid, strength, temperature, rels):
+    """AD d(peak)/d(strength) at the specimen's value x0 and the peak at x0 (1 + rels), one
+    vmapped call (the peak recomputed from each member's stress history)."""
+    from quanta_jax.lab.virtual_tests import platen_load
+
+    t = S.small_strength_test(kind, solid)
+    sim, p0 = t.sim, t.sim.params
+    x0 = float((p0.tensile_strength if strength == "tensile" else p0.shear_strength)[0])
+    peak = S.differentiable_peak_stress(t, temperature=temperature)
+    ad = float(jax.jit(jax.grad(lambda x: peak(S.with_strengths(p0, **{strength: x}))))(x0))
+
+    def history(x):
+        p = S.with_strengths(p0, **{strength: x})
+        state = sim.init(sim.state, sim.nbrs, p)
+
+        def body(c, _):
+            st, nb = sim.step(*c, p)
+            return (st, nb), t.scale * platen_load(st.walls)
+
+        return jax.lax.scan(body, (state, sim.nbrs), None, length=t.n_steps)[1]
+
+    h = np.asarray(jax.jit(jax.vmap(history))(x0 * (1 + np.asarray(rels))))
+    if temperature > 0:
+        w = np.exp((h - h.max(1, keepdims=True)) / temperature)
+        peaks = (w * h).sum(1) / w.sum(1)
+    else:
+        peaks = h.max(1)
+    return x0, ad, peaks, h.argmax(1)
+
+
+def gradients(rels):
+    """AD against central differences at each relative step of ``rels``."""
+    for kind, solid, strength, temperature in CASES:
+        steps = np.concatenate([-np.asarray(rels)[::-1], np.asarray(rels)])
+        x0, ad, peaks, _ = peak_scan(kind, solid, strength, temperature, steps)
+        m = len(rels)
+        fd = [(peaks[m + k] - peaks[m - 1 - k]) / (2 * rels[k] * x0) for k in range(m)]
+        how = "max" if temperature <= 0 else f"softmax {temperature:g} Pa"
+        print(f"d{kind}/d({strength}) [{how}]: AD {ad:.5g}; FD "
+              + ", ".join(f"{r:g}: {v:.4g}" for r, v in zip(rels, fd)))
+
+
+def scan(kind, strength, span, temperature):
+    """The peak over x0 (1 + [-span, span]) at 41 points: values, arg-max step, slopes."""
+    solid = SOLID if kind == "uniaxial" else dataclasses.replace(SOLID, tensile_strength=60e6)
+    rels = np.linspace(-span, span, 41)
+    x0, ad, peaks, arg = peak_scan(kind, solid, strength, temperature, rels)
+    print(f"{kind}, d/d({strength}), x0 = {x0:.4g} Pa, AD {ad:.5g}")
+    slopes = np.diff(peaks) / np.diff(x0 * rels)
+    for k in range(41):
+        print(f"  rel {rels[k]:+.2e}: peak {peaks[k] / 1e6:.6f} MPa, arg-max step {arg[k]}"
+              + (f", slope to next {slopes[k]:.4f}" if k < 40 else ""))
 
 
 def memory(steps):
@@ -84,18 +120,25 @@ def memory(steps):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--rel", type=float, nargs="+", default=[1e-3, 3e-3])
+    ap.add_argument("--rel", type=float, nargs="+", default=[1e-6, 2e-6, 5e-4, 1e-3, 3e-3])
     ap.add_argument("--memory-steps", type=int, nargs="+", default=[750, 3000])
     ap.add_argument("--only", choices=("compare", "gradients", "memory"), default=None)
+    ap.add_argument("--scan", nargs=3, metavar=("KIND", "STRENGTH", "SPAN"), default=None,
+                    help="only scan the peak of KIND (uniaxial|brazilian) over STRENGTH "
+                    "(tensile|shear) within +-SPAN (relative), 41 points")
+    ap.add_argument("--temperature", type=float, default=0.0,
+                    help="softmax temperature of --scan's peak [Pa]")
     a = ap.parse_args()
+    if a.scan:
+        scan(a.scan[0], a.scan[1], float(a.scan[2]), a.temperature)
+        return
     if a.only in (None, "memory"):
         memory(a.memory_steps)
     if a.only in (None, "compare"):
         for kind in S.KINDS:
             compare(kind)
     if a.only in (None, "gradients"):
-        for kind in S.KINDS:
-            gradients(kind, a.rel)
+        gradients(a.rel)
 
 
 if __name__ == "__main__":

@@ -86,7 +86,9 @@ def _calibrate(args):
     out = Path(args.out) if args.out else Path("out") / Path(args.targets).stem
     report = run_study(args.targets, out, method=args.optimizer)
     final = report["final_test"]
-    print(f"{report['name']}: {report['discs']} discs; final uniaxial test: E = "
+    test = ("final uniaxial tests (means)" if isinstance(report["discs"], list)
+            else "final uniaxial test")
+    print(f"{report['name']}: {report['discs']} discs; {test}: E = "
           f"{final['youngs_modulus'] / 1e9:.3f} GPa, nu = {final['poisson_ratio']:.3f}, UCS = "
           f"{final['ucs'] / 1e6:.1f} MPa; {report['wall_time_s']:.0f} s")
     print(f"wrote {out}/calibrated.toml, {out}/history.json, {out}/report.png")

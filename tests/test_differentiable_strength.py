@@ -81,34 +81,53 @@ def test_hard_breakage_traces_no_damage_code():
 # Lac du Bonnet with a lower shear strength: both failure modes occur before the peak, so
 # the peak depends on both strengths
 SOLID = dataclasses.replace(LAC_DU_BONNET, shear_strength=100e6)
-FD_STEP = 3e-3  # relative; the peak is smooth in the strengths on this scale (benchmark)
+# and a lower tensile strength, so that the Brazilian disc fails in tension
+TENSILE_BRAZILIAN = dataclasses.replace(SOLID, tensile_strength=60e6)
+# relative central-difference steps: converged (the two agree within 2e-3), and the
+# meso-scale one of a calibration step
+FD_STEPS = (1e-6, 2e-6)
+MESO_STEP = 3e-3
 
 
-ROUGH = pytest.mark.xfail(strict=True, reason="measured: the peak is not smooth in sigma_c on "
-                          "this specimen (AD 1.066, FD 0.839 / 0.833 / 0.787 at 3e-4 / 1e-3 "
-                          "/ 3e-3; Brazilian: shear-controlled, d/d(sigma_c) = 0)")
+def _derivatives(kind, solid, strength, temperature, steps):
+    test = small_strength_test(kind, solid)
+    p0 = test.sim.params
+    peak = differentiable_peak_stress(test, temperature=temperature)
+    x0 = (p0.tensile_strength if strength == "tensile" else p0.shear_strength)[0]
+
+    def f(x):
+        return peak(with_strengths(p0, **{strength: x}))
+
+    g = float(jax.jit(jax.grad(f))(x0))
+    fj = jax.jit(f)
+    return g, [float((fj(x0 * (1 + r)) - fj(x0 * (1 - r))) / (2 * r * x0)) for r in steps]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("kind, strength", [
-    pytest.param("uniaxial", "tensile", marks=ROUGH), ("uniaxial", "shear"),
-    pytest.param("brazilian", "tensile", marks=ROUGH)])
-def test_peak_stress_gradient_matches_finite_difference(kind, strength):
+@pytest.mark.parametrize("kind, solid, strength, temperature", [
+    ("uniaxial", SOLID, "tensile", 0.0), ("uniaxial", SOLID, "shear", 0.0),
+    ("brazilian", TENSILE_BRAZILIAN, "tensile", 2e6)])
+def test_peak_stress_gradient_matches_finite_difference(kind, solid, strength, temperature):
     """d(UCS)/d(sigma_c), d(UCS)/d(tau_c), d(BTS)/d(sigma_c) by reverse mode through the
-    whole test (nested checkpointing) within 5 % of central differences of the same model."""
+    whole test (nested checkpointing) within 5 % of central differences of the same model
+    at converged steps (measured: within 1e-4; the Brazilian with the softmax peak at
+    T = 2 MPa, whose hard maximum sits on a platen-seating peak that no bond controls)."""
     with jax.enable_x64(True):
-        test = small_strength_test(kind, SOLID)
-        p0 = test.sim.params
-        peak = differentiable_peak_stress(test)
-        x0 = (p0.tensile_strength if strength == "tensile" else p0.shear_strength)[0]
+        g, (fd, fd2) = _derivatives(kind, solid, strength, temperature, FD_STEPS)
+        assert abs(fd2 / fd - 1) < 2e-3, (fd, fd2)  # the differences have converged
+        assert fd > 0.05 and abs(g / fd - 1) < 0.05, (g, fd)
 
-        def f(x):
-            return peak(with_strengths(p0, **{strength: x}))
 
-        g = float(jax.jit(jax.grad(f))(x0))
-        fj, h = jax.jit(f), FD_STEP * x0
-        fd = float((fj(x0 + h) - fj(x0 - h)) / (2 * h))
-        assert fd > 0 and abs(g / fd - 1) < 0.05, (g, fd)
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured: the peak is rough in sigma_c on the 1e-4 to "
+                   "1e-3 scale (the argmax step and the damage snaps move; local slope "
+                   "1.066, central differences 0.852 / 0.833 / 0.787 at 5e-4 / 1e-3 / 3e-3)")
+def test_peak_stress_gradient_predicts_a_calibration_step():
+    """The derivative predicts the change of the UCS over a 0.3 % change of sigma_c within
+    5 % (what a Gauss-Newton step relies on)."""
+    with jax.enable_x64(True):
+        g, (fd,) = _derivatives("uniaxial", SOLID, "tensile", 0.0, (MESO_STEP,))
+        assert abs(g / fd - 1) < 0.05, (g, fd)
 
 
 @pytest.mark.slow

@@ -61,8 +61,11 @@ class WallFirstNeighborList(partition.NeighborList):
 
 @dataclasses.dataclass(frozen=True)
 class NeighbourFns:
-    """``allocate(r, extra_capacity=0)`` (outside jit), ``update(r, nbrs)`` (inside jit) and
-    ``rebuild_due(r, nbrs)``: will ``update`` rebuild the list at positions ``r``?"""
+    """``allocate(r, extra_capacity=0, sizes=None)`` (outside jit), ``update(r, nbrs)``
+    (inside jit) and ``rebuild_due(r, nbrs)``: will ``update`` rebuild the list at positions
+    ``r``?  ``sizes = (cell slots, pair capacity)`` (half-stencil search, no wall mask)
+    allocates a list of exactly those sizes, so that lists of several states stack into one
+    batch (``lab.ensemble``); it raises if they do not hold the pairs."""
 
     allocate: Callable
     update: Callable
@@ -109,8 +112,14 @@ def neighbour_list(domain: Domain, cutoff: float, skin: float,
             space.periodic(jnp.asarray(box))[0], jnp.asarray(box), cutoff, dr_threshold=skin,
             capacity_multiplier=capacity_multiplier,
             format=partition.NeighborListFormat.OrderedSparse)
+        def allocate_jax_md(r, extra_capacity=0, sizes=None):
+            if sizes is not None:
+                raise ValueError("neighbour lists of given sizes need numerics."
+                                 "neighbour_search = 'half_stencil'")
+            return fn.allocate(to_box(r), extra_capacity=extra_capacity)
+
         return NeighbourFns(
-            lambda r, extra_capacity=0: fn.allocate(to_box(r), extra_capacity=extra_capacity),
+            allocate_jax_md,
             lambda r, nbrs: fn.update(to_box(r), nbrs), cutoff, rebuild_due)
     allocate, listed = _half_stencil_search(domain, box, cutoff + skin, capacity_multiplier,
                                             walls)
@@ -125,8 +134,8 @@ def neighbour_list(domain: Domain, cutoff: float, skin: float,
                            getattr(nbrs, "wall_pairs", None), nbrs.error, nbrs.update_fn)[0],
             lambda: nbrs)
 
-    return NeighbourFns(lambda r, extra_capacity=0: allocate(to_box(jnp.asarray(r)),
-                                                             extra_capacity, update),
+    return NeighbourFns(lambda r, extra_capacity=0, sizes=None: allocate(
+                            to_box(jnp.asarray(r)), extra_capacity, update, sizes),
                         update, cutoff, rebuild_due)
 
 
@@ -229,19 +238,31 @@ def _half_stencil_search(domain: Domain, box, reach: float, capacity_multiplier:
         jnp.zeros(n_all, jnp.int32).at[cell_index(rb)[1]].add(1)))
     listed_in = jax.jit(listed, static_argnums=(1, 2, 3, 5))
 
-    def allocate(rb, extra_capacity, update_fn):
+    def allocate(rb, extra_capacity, update_fn, sizes=None):
         n = rb.shape[0]
         if walls is not None and walls.shape != (n,):
             raise ValueError(f"the wall mask has shape {walls.shape} but there are {n} "
                              "particles: build the neighbour list for this state")
         # a cell holds a few particles, so the multiplier alone would leave no room to move
         fullest = int(fullest_cell(rb)) if use_cells else 0
+        error = partition.PartitionError(jnp.zeros((), jnp.uint8))
+        if sizes is not None:
+            if walls is not None:
+                raise ValueError("neighbour lists of given sizes are for lists without a "
+                                 "wall mask (solid scenes)")
+            slots, capacity = sizes
+            nbrs, found = listed_in(rb, slots if use_cells else None, capacity, None, error,
+                                    update_fn)
+            if (use_cells and fullest > slots) or int(found) > capacity:
+                raise ValueError(f"a neighbour list of {slots} cell slots and {capacity} "
+                                 f"pairs cannot hold this state ({fullest} in the fullest "
+                                 f"cell, {int(found)} pairs): allocate larger sizes")
+            return nbrs
         slots = (max(int(np.ceil(fullest * capacity_multiplier)), fullest + 2) + extra_capacity
                  if use_cells else None)
         # listed with room for every candidate, then cut to size: the pairs fill the front
         # (of each part)
         bound = max(n * len(HALF_STENCIL) * slots if use_cells else n * (n - 1) // 2, 1)
-        error = partition.PartitionError(jnp.zeros((), jnp.uint8))
         if walls is None:
             full, found = listed_in(rb, slots, bound, None, error, update_fn)
             capacity = max(min(int(int(found) * capacity_multiplier) + n * extra_capacity,

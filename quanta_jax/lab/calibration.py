@@ -42,7 +42,8 @@ import optimistix as optx
 import tomli_w
 import tomllib
 
-from quanta_jax.lab.elastic import elastic_test
+from quanta_jax.lab.elastic import elastic_test, ensemble_elastic_test
+from quanta_jax.lab.ensemble import ensemble_statistics
 from quanta_jax.lab.genesis import GenesisSpec, cached_genesis
 from quanta_jax.lab.sweep import set_leaf
 from quanta_jax.lab.virtual_tests import Loading, brazilian, uniaxial_compression
@@ -132,17 +133,36 @@ def residuals(measured: dict, targets: dict, tolerances: dict):
     so log E is linear in log E_c and a Gauss-Newton step sets E exactly however far the
     start), r_k = (m_k - t_k) / tol_k for the ``ABSOLUTE_SCALES`` (Poisson's ratio).  So
     |r_k| <= 1 is (to first order) within tolerance, and the damping the solver starts with
-    (lambda = 1 against J^T J ~ 1 / tol^2) hardly shortens the first Gauss-Newton steps."""
+    (lambda = 1 against J^T J ~ 1 / tol^2) hardly shortens the first Gauss-Newton steps.
+    An ensemble's properties are (K,) arrays (one per specimen): the residuals are those of
+    their means (a loss averaged over the members' own residuals also weighs their spread,
+    which the parameters move too, and settles off the targets: measured, 3 specimens of
+    74 discs, mean nu 0.247 against 0.26 at the optimum of that loss)."""
     def scaled(k, t):
-        error = measured[k] - t if k in ABSOLUTE_SCALES else jnp.log(measured[k] / t)
+        m = jnp.mean(measured[k])
+        error = m - t if k in ABSOLUTE_SCALES else jnp.log(m / t)
         return error / tolerances.get(k, 0.01)
 
     return jnp.stack([scaled(k, t) for k, t in targets.items()])
 
 
 def misfit(measured: dict, targets: dict):
-    """sum_k ((m_k - t_k) / s_k)^2: Adam's loss, and the loss both report."""
-    return sum(((measured[k] - t) / ABSOLUTE_SCALES.get(k, t)) ** 2 for k, t in targets.items())
+    """sum_k ((m_k - t_k) / s_k)^2: Adam's loss, and the loss both report (an ensemble's
+    m_k: the mean over its members)."""
+    return sum(((jnp.mean(measured[k]) - t) / ABSOLUTE_SCALES.get(k, t)) ** 2
+               for k, t in targets.items())
+
+
+def summary(measured: dict) -> dict:
+    """Floats of a measurement: an ensemble's mean per property, and its standard
+    deviation (ddof 1) as ``NAME_std``."""
+    out = {}
+    for k, v in measured.items():
+        v = np.asarray(v, float)
+        out[k] = float(v.mean())
+        if v.size > 1:
+            out[f"{k}_std"] = float(v.std(ddof=1))
+    return out
 
 
 def within(measured: dict, targets: dict, tolerances: dict) -> bool:
@@ -188,7 +208,7 @@ def calibrate_gradient(measure, params, targets: dict, free: dict, tolerances: d
     history, converged = [], False
     for it in range(steps + 1):
         (value, m), g = grad(z)
-        m = {k: float(v) for k, v in m.items()}
+        m = summary(m)
         row = {"iteration": it, "evaluations": it + 1, "loss": float(value)} | {
             k: float(np.exp(v)) for k, v in z.items()} | m
         if _record(history, row, m, targets, tolerances, log):
@@ -254,10 +274,10 @@ def calibrate_least_squares(measure, params, targets: dict, free: dict, toleranc
                 log(f"  rejected trial step {int(state.num_steps)}")
             continue
         accepted = int(state.num_accepted_steps)
-        m = {k: float(v) for k, v in state.aux.items()}
+        m = summary(state.aux)
         values = {k: float(free[k].physical(v)) for k, v in theta.items()}
         row = {"iteration": accepted - 1, "evaluations": int(state.num_steps),
-               "loss": float(misfit(m, targets))} | values | m
+               "loss": float(misfit(state.aux, targets))} | values | m
         if _record(history, row, m, targets, tolerances, log):
             converged = True
             break
@@ -275,10 +295,10 @@ def rescale_modulus(measure, params, target: float, free_modulus: FreeVariable,
                     key: str = "youngs_modulus"):
     """The one-step calibration linearity allows: every stiffness in ``free_modulus`` times
     target / measured.  Returns ``(params, measured before, measured after)``."""
-    before = float(measure(params)[key])
+    before = float(np.mean(measure(params)[key]))
     value = current_values(params, {"m": free_modulus})["m"] * target / before
     new = apply(params, {"m": free_modulus}, {"m": value})
-    return new, before, float(measure(new)[key])
+    return new, before, float(np.mean(measure(new)[key]))
 
 
 def calibrate_strength(run_test, params, target: float, strengths: tuple, key: str = "ucs",
@@ -326,7 +346,8 @@ def load_study(path) -> dict:
     specimen's)."""
     data = tomllib.loads(Path(path).read_text())
     unknown = set(data) - {"name", "specimen", "solid", "targets", "tolerances", "free",
-                           "optimizer", "loading", "precision", "brazilian", "strength_test"}
+                           "optimizer", "loading", "precision", "brazilian", "strength_test",
+                           "ensemble"}
     if unknown:
         raise ValueError(f"{path}: unknown sections {sorted(unknown)}")
     for key in ("specimen", "solid", "targets"):
@@ -347,6 +368,19 @@ def load_study(path) -> dict:
             raise ValueError(f"{path}: [strength_test] calibrates the UCS by gradient: it "
                              "needs targets.ucs and [free.NAME] tables (the strengths among "
                              "them)")
+    if "ensemble" in data:
+        ens = data["ensemble"]
+        if set(ens) != {"seeds"}:
+            raise ValueError(f"{path}: [ensemble] takes one key, seeds = [genesis seeds], got "
+                             f"{sorted(ens)}")
+        seeds = ens["seeds"]
+        if (not isinstance(seeds, list) or len(seeds) < 2 or len(set(seeds)) != len(seeds)
+                or not all(isinstance(x, int) for x in seeds)):
+            raise ValueError(f"{path}: ensemble.seeds must list two or more different integer "
+                             f"genesis seeds, got {seeds!r}")
+        if "seed" in data["specimen"]:
+            raise ValueError(f"{path}: with [ensemble] the specimens' seeds are "
+                             "ensemble.seeds: remove specimen.seed")
     spec_fields = {f.name for f in dataclasses.fields(GenesisSpec)}
     for section in ("specimen", "brazilian"):
         unknown = set(data.get(section, {})) - spec_fields
@@ -423,23 +457,31 @@ def calibrate(measure, params, targets: dict, free: dict, tolerances: dict, opt:
                                    atol=opt.get("atol", 1e-8), log=log)
 
 
-def joint_measure(test, specimen, solid, free: dict, config: dict):
+def joint_measure(test, specimens, solid, free: dict, config: dict):
     """``measure(params) -> {youngs_modulus, poisson_ratio, ucs}``: E and nu of the elastic
     ``test`` (implicit gradients) and the UCS of ``lab.strength``'s differentiable uniaxial
-    test on the same specimen, smooth breakage, ``config`` its loading and the softmax
+    test on the same specimens, smooth breakage, ``config`` its loading and the softmax
     peak's ``temperature`` [Pa]; the free variables carry over from ``params`` to the
     strength test's own parameters (damping there differs), and its derivative is forward
-    mode (``strength.forward_jacobian_peak``)."""
+    mode (``strength.forward_jacobian_peak``).  ``specimens``: one specimen (``test`` an
+    ``ElasticTest``: scalars) or a list (``test`` an ``EnsembleElasticTest`` of them: (K,)
+    arrays, one vmapped program)."""
     from quanta_jax.lab import strength
 
     config = dict(config)
     temperature = config.pop("temperature", 0.0)
-    st = strength.strength_test(specimen.positions, specimen.radii, solid, "uniaxial",
-                                **config)
+    if isinstance(specimens, (list, tuple)):
+        st = strength.ensemble_strength_test(specimens, solid, "uniaxial", **config)
+        peak = strength.ensemble_peak_stress(st, temperature=temperature)
+        start = st.ensemble.params
+    else:
+        st = strength.strength_test(specimens.positions, specimens.radii, solid, "uniaxial",
+                                    **config)
+        peak = strength.differentiable_peak_stress(st, temperature=temperature)
+        start = st.sim.params
     names = list(free)
-    peak = strength.differentiable_peak_stress(st, temperature=temperature)
     ucs = strength.forward_jacobian_peak(
-        lambda v: peak(apply(st.sim.params, free, dict(zip(names, v)))))
+        lambda v: peak(apply(start, free, dict(zip(names, v)))))
 
     def measure(params):
         values = jnp.stack([variable_value(params, free[k]) for k in names])
@@ -448,11 +490,38 @@ def joint_measure(test, specimen, solid, free: dict, config: dict):
     return measure
 
 
+def sensitivity(measure, params, free: dict) -> dict:
+    """The Jacobian of the (ensemble-mean) properties in the free variables at ``params``:
+    {property: {variable: d log(m) / d log(p)}} (d nu / d log(p) for Poisson's ratio), by
+    forward mode."""
+    names = list(free)
+    log_p = jnp.log(jnp.stack([variable_value(params, free[k]) for k in names]))
+
+    def properties(z):
+        m = measure(apply(params, free, {k: jnp.exp(z[i]) for i, k in enumerate(names)}))
+        return {k: jnp.mean(v) if k in ABSOLUTE_SCALES else jnp.log(jnp.mean(v))
+                for k, v in m.items()}
+
+    jac = jax.jit(jax.jacfwd(properties))(log_p)
+    return {k: dict(zip(names, map(float, v))) for k, v in jac.items()}
+
+
+def study_specimens(data: dict, log=print, shape: dict | None = None) -> list:
+    """The study's genesis specimens: one, or one per ensemble seed (``shape``: GenesisSpec
+    fields replacing the specimen's, e.g. the Brazilian disc)."""
+    spec = dataclasses.replace(GenesisSpec(**data["specimen"]), **(shape or {}))
+    seeds = data.get("ensemble", {}).get("seeds", [spec.seed])
+    return [cached_genesis(dataclasses.replace(spec, seed=k), log) for k in seeds]
+
+
 def run_study(path, out_dir, method: str | None = None, log=print) -> dict:
     """Run the calibration described by ``path`` (``method`` overrides optimizer.method);
     write the report into ``out_dir``: ``report.png`` (loss and properties per iteration,
-    final stress-strain curve), ``calibrated.toml`` (the solid with the calibrated
-    micro-parameters), ``history.json``."""
+    final stress-strain curves), ``calibrated.toml`` (the solid with the calibrated
+    micro-parameters), ``history.json``.  With [ensemble] every measurement runs on all
+    the seeds' specimens at once (``lab.ensemble``), the loss is the ensemble mean, and
+    the report gives each property's mean and standard deviation over the specimens and
+    the properties' sensitivity to the free variables at the optimum."""
     data = load_study(path)
     if method is not None:
         data["optimizer"] = data.get("optimizer", {}) | {"method": method}
@@ -461,22 +530,33 @@ def run_study(path, out_dir, method: str | None = None, log=print) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with jax.enable_x64(True):
-        sp = cached_genesis(GenesisSpec(**data["specimen"]), log)
+        specimens = study_specimens(data, log)
+        ensemble = "ensemble" in data
         solid = Solid(**data["solid"])
         targets, tol = data["targets"], data.get("tolerances", {})
         opt = data.get("optimizer", {})
         loading = Loading(**data.get("loading", {}))
-        report = {"name": data.get("name", Path(path).stem), "discs": sp.n, "targets": targets}
+        report = {"name": data.get("name", Path(path).stem),
+                  "discs": [sp.n for sp in specimens] if ensemble else specimens[0].n,
+                  "targets": targets}
         joint = "strength_test" in data
         gradient_targets = {k: v for k, v in targets.items() if k in ELASTIC or joint}
-        test = elastic_test(sp.positions, sp.radii, solid)
-        params = test.sim.params
+        if ensemble:
+            t1 = time.perf_counter()
+            test = ensemble_elastic_test(specimens, solid)
+            params = test.ensemble.params
+            report["seeds"] = data["ensemble"]["seeds"]
+            report["seating_wall_time_s"] = time.perf_counter() - t1
+        else:
+            test = elastic_test(specimens[0].positions, specimens[0].radii, solid)
+            params = test.sim.params
         measure = test.measure
         history = []
         if gradient_targets:
             free = free_variables(data)
             if joint:
-                measure = joint_measure(test, sp, solid, free, data["strength_test"])
+                measure = joint_measure(test, specimens if ensemble else specimens[0], solid,
+                                        free, data["strength_test"])
             if "one_step" in opt:  # what the linear rule alone gives, for comparison
                 t1 = time.perf_counter()
                 _, before, after = rescale_modulus(test.measure, params,
@@ -495,7 +575,7 @@ def run_study(path, out_dir, method: str | None = None, log=print) -> dict:
                 history += [h | {"iteration": h["iteration"] + offset, "round": round_}
                             for h in res.history]
                 if "match_secant" in opt:
-                    params, test_values = _match_secant(sp, solid, params, free,
+                    params, test_values = _match_secant(specimens, solid, params, free,
                                                         opt["match_secant"], targets, loading,
                                                         report, log)
                 if "match_test" not in opt:
@@ -518,63 +598,88 @@ def run_study(path, out_dir, method: str | None = None, log=print) -> dict:
                        "evaluations": evaluations, "elastic_wall_time_s": wall,
                        "elastic": res.measured, "values": res.values,
                        "gradient_targets": shifted}
+            if ensemble:
+                t1 = time.perf_counter()
+                report["sensitivity"] = sensitivity(measure, params, free)
+                report["sensitivity_wall_time_s"] = time.perf_counter() - t1
+                for k, row in report["sensitivity"].items():
+                    how = "d" if k in ABSOLUTE_SCALES else "d log"
+                    log(f"  sensitivity {how} {k} / d log: " + ", ".join(
+                        f"{v} {x:+.3f}" for v, x in row.items()))
         calibrated = _solid_from_params(solid, params)
         if "ucs" in targets and joint:
             report["ucs_converged"] = res.converged
         elif "ucs" in targets:
             def run_ucs(p):
-                return {"ucs": uniaxial_compression(sp.positions, sp.radii,
-                                                    _solid_from_params(solid, p),
-                                                    loading).ucs}
+                return {"ucs": np.mean([uniaxial_compression(
+                    sp.positions, sp.radii, _solid_from_params(solid, p), loading).ucs
+                    for sp in specimens])}
 
             params, s_hist, ok = calibrate_strength(run_ucs, params, targets["ucs"],
                                                     STRENGTH_LEAVES,
                                                     tolerance=tol.get("ucs", 0.05), log=log)
             report |= {"ucs_converged": ok, "ucs_history": s_hist}
             calibrated = _solid_from_params(solid, params)
+        finals = [uniaxial_compression(sp.positions, sp.radii, calibrated, loading)
+                  for sp in specimens]
+        members = {"youngs_modulus": [f.youngs_modulus for f in finals],
+                   "poisson_ratio": [f.poisson_ratio for f in finals],
+                   "ucs": [f.ucs for f in finals]}
         if "ucs" in targets:
-            # the tensile strength that comes with it (Brazilian disc of the same width)
-            disc = cached_genesis(dataclasses.replace(
-                GenesisSpec(**data["specimen"]), shape="disc", height=0.0,
-                **data.get("brazilian", {})), log)
-            bz = brazilian(disc.positions, disc.radii, calibrated,
-                           dataclasses.replace(loading, post_peak=0.5))
-            report |= {"brazilian": bz.tensile_strength, "brazilian_discs": disc.n}
-        final = uniaxial_compression(sp.positions, sp.radii, calibrated, loading)
-        report |= {"final_test": {"youngs_modulus": final.youngs_modulus,
-                                  "poisson_ratio": final.poisson_ratio, "ucs": final.ucs},
-                   "wall_time_s": time.perf_counter() - t0}
+            # the tensile strength that comes with it (Brazilian discs of the same width)
+            disc = {"shape": "disc", "height": 0.0} | data.get("brazilian", {})
+            discs = study_specimens(data, log, disc)
+            members["brazilian"] = [brazilian(d.positions, d.radii, calibrated,
+                                              dataclasses.replace(loading, post_peak=0.5)
+                                              ).tensile_strength for d in discs]
+            report |= {"brazilian": float(np.mean(members["brazilian"])),
+                       "brazilian_discs": [d.n for d in discs] if ensemble else discs[0].n}
+        report["final_test"] = {k: float(np.mean(v)) for k, v in members.items()
+                                if k != "brazilian"}
+        if ensemble:
+            report["members"] = members
+            report["statistics"] = {k: ensemble_statistics(v) for k, v in members.items()}
+        report["wall_time_s"] = time.perf_counter() - t0
         if "brazilian" in report:
-            report["brazilian_over_ucs"] = report["brazilian"] / final.ucs
+            report["brazilian_over_ucs"] = report["brazilian"] / report["final_test"]["ucs"]
             log(f"  Brazilian strength {report['brazilian'] / 1e6:.2f} MPa "
                 f"({report['brazilian_discs']} discs); Brazilian / UCS = "
                 f"{report['brazilian_over_ucs']:.3f} (laboratory LdB 9.3 / 200 = 0.047)")
+        if ensemble:
+            for k, st in report["statistics"].items():
+                scale = 1.0 if k == "poisson_ratio" else (1e9 if k == "youngs_modulus"
+                                                          else 1e6)
+                log(f"  {k}: mean {st['mean'] / scale:.4g}, std {st['std'] / scale:.3g} "
+                    f"over {len(specimens)} specimens")
     (out / "calibrated.toml").write_text(tomli_w.dumps({"solid": _solid_dict(calibrated)}))
     (out / "history.json").write_text(json.dumps({"history": history} | report, indent=1,
                                                  default=float))
-    _report_figure(history or report.get("ucs_history", []), final, targets,
+    _report_figure(history or report.get("ucs_history", []), finals, targets,
                    out / "report.png", report["name"])
     return report
 
 
-def _match_secant(specimen, solid, params, free, var, targets, loading, report, log):
-    """One uniaxial test and one rescale of the modulus variable ``var`` so that the test's
-    secant E meets the target: ``(params, {youngs_modulus, poisson_ratio, ucs})`` (the
-    test's nu and UCS, unchanged by the rescale).  The equilibrium E is the tangent at the
-    seat stress; the uniaxial test reports the secant at 50 % of the peak, lower where
-    microcracks open before it.  At fixed ratios and strengths, scaling every stiffness by
-    f scales the whole quasi-static curve's strain by 1/f (same forces, same breaks), so
-    the rescale is exact."""
-    uc = uniaxial_compression(specimen.positions, specimen.radii,
-                              _solid_from_params(solid, params), loading)
+def _match_secant(specimens, solid, params, free, var, targets, loading, report, log):
+    """One uniaxial test per specimen and one rescale of the modulus variable ``var`` so
+    that the tests' mean secant E meets the target: ``(params, {youngs_modulus,
+    poisson_ratio, ucs})`` (the tests' mean nu and UCS, unchanged by the rescale).  The
+    equilibrium E is the tangent at the seat stress; the uniaxial test reports the secant
+    at 50 % of the peak, lower where microcracks open before it.  At fixed ratios and
+    strengths, scaling every stiffness by f scales the whole quasi-static curve's strain by
+    1/f (same forces, same breaks), so the rescale is exact."""
+    material = _solid_from_params(solid, params)
+    tests = [uniaxial_compression(sp.positions, sp.radii, material, loading)
+             for sp in specimens]
+    secant = float(np.mean([uc.youngs_modulus for uc in tests]))
     value = current_values(params, {var: free[var]})[var]
     params = apply(params, {var: free[var]},
-                   {var: value * targets["youngs_modulus"] / uc.youngs_modulus})
-    report["secant_before_match"] = uc.youngs_modulus
-    log(f"  uniaxial secant E {uc.youngs_modulus / 1e9:.5g} GPa: {var} x "
-        f"{targets['youngs_modulus'] / uc.youngs_modulus:.5f}")
+                   {var: value * targets["youngs_modulus"] / secant})
+    report["secant_before_match"] = secant
+    log(f"  uniaxial secant E {secant / 1e9:.5g} GPa: {var} x "
+        f"{targets['youngs_modulus'] / secant:.5f}")
     return params, {"youngs_modulus": targets["youngs_modulus"],
-                    "poisson_ratio": uc.poisson_ratio, "ucs": uc.ucs}
+                    "poisson_ratio": float(np.mean([uc.poisson_ratio for uc in tests])),
+                    "ucs": float(np.mean([uc.ucs for uc in tests]))}
 
 
 def _solid_from_params(solid, params):
@@ -591,7 +696,7 @@ def _solid_dict(solid) -> dict:
         isinstance(v, float) and math.isinf(v))}
 
 
-def _report_figure(history, final, targets, path, title):
+def _report_figure(history, finals, targets, path, title):
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     if history:
         it = [h["iteration"] for h in history]
@@ -617,9 +722,10 @@ def _report_figure(history, final, targets, path, title):
             if k in history[0] and k in targets:
                 ax = nu_axis if k == "poisson_ratio" else axes[1]
                 scale = {"youngs_modulus": 1e9, "ucs": 1e6}.get(k, 1.0)
-                value = {"youngs_modulus": final.youngs_modulus, "ucs": final.ucs,
-                         "poisson_ratio": final.poisson_ratio}[k]
-                ax.plot([x_end], [value / scale], "*", ms=12, color=color)
+                for final in finals:
+                    value = {"youngs_modulus": final.youngs_modulus, "ucs": final.ucs,
+                             "poisson_ratio": final.poisson_ratio}[k]
+                    ax.plot([x_end], [value / scale], "*", ms=12, color=color)
         for h in history[1:]:
             if h["iteration"] > 0 and h.get("round", 0) != history[h["iteration"] - 1].get(
                     "round", 0):
@@ -629,13 +735,16 @@ def _report_figure(history, final, targets, path, title):
         if nu_axis is not None:
             nu_axis.set_ylabel("Poisson's ratio (orange)", color="C1")
         axes[1].legend(fontsize=8, loc="center right")
-    c = final.curve
-    axes[2].plot(1e3 * c.gauge_axial, c.stress / 1e6, label="axial (gauge)")
-    axes[2].plot(-1e3 * c.gauge_lateral, c.stress / 1e6, label="lateral (gauge, expansion < 0)")
+    for k, final in enumerate(finals):
+        c = final.curve
+        axes[2].plot(1e3 * c.gauge_axial, c.stress / 1e6, color="C0", lw=1.0,
+                     label="axial (gauge)" if k == 0 else None)
+        axes[2].plot(-1e3 * c.gauge_lateral, c.stress / 1e6, color="C1", lw=1.0,
+                     label="lateral (gauge, expansion < 0)" if k == 0 else None)
     if "ucs" in targets:
         axes[2].axhline(targets["ucs"] / 1e6, color="k", ls="--", label="target UCS")
     if "youngs_modulus" in targets:
-        eps = np.linspace(0, 1e3 * float(np.max(c.gauge_axial)), 10)
+        eps = np.linspace(0, 1e3 * float(np.max(finals[0].curve.gauge_axial)), 10)
         axes[2].plot(eps, targets["youngs_modulus"] * eps / 1e3 / 1e6, ":",
                      label="target E")
     axes[2].set_xlabel("strain [1e-3]")

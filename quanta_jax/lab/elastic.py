@@ -27,11 +27,13 @@ from __future__ import annotations
 
 import dataclasses
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
 from quanta_jax.driver.simulation import prepare
 from quanta_jax.lab.chunks import advance, make_chunk
+from quanta_jax.lab.ensemble import stack_members
 from quanta_jax.lab.static import linear_response
 from quanta_jax.lab.virtual_tests import BOTTOM, TOP, Loading, platen_load, platen_scene
 from quanta_jax.scenes.model import Solid
@@ -106,13 +108,55 @@ def _slope(w, x, u):
 
 def elastic_response(test: ElasticTest, params) -> dict:
     """``{"youngs_modulus", "poisson_ratio"}`` of the seated specimen (see the module)."""
-    s = test.state
-    gauge = jnp.asarray(test.gauge, s.u.dtype)
-    x, _, d_reaction = linear_response(test.sim, s, test.nbrs, params, test.constrained,
-                                       np.zeros(test.constrained.shape), test.moved)
+    return _response(test.sim, params, test.state, test.nbrs, test.gauge, test.constrained,
+                     test.moved, test.width)
+
+
+def _response(sim, params, s, nbrs, gauge, constrained, moved, width) -> dict:
+    gauge = jnp.asarray(gauge, s.u.dtype)
+    x, _, d_reaction = linear_response(sim, s, nbrs, params, constrained,
+                                       jnp.zeros(jnp.shape(constrained)), moved)
     d_load = 0.5 * (d_reaction[TOP, 1] - d_reaction[BOTTOM, 1])
-    d_sigma = d_load / (test.width * test.sim.scene.thickness)
+    d_sigma = d_load / (width * sim.scene.thickness)
     rr = s.r0 + s.u
     eps_a = -_slope(gauge, rr[:, 1], x[:, 1])
     eps_l = _slope(gauge, rr[:, 0], x[:, 0])
     return {"youngs_modulus": d_sigma / eps_a, "poisson_ratio": eps_l / eps_a}
+
+
+@dataclasses.dataclass
+class EnsembleElasticTest:
+    """K seated specimens as one batch (``lab.ensemble``); ``measure(params)`` gives each
+    member's E and nu, shape (K,), in one vmapped program (jit/grad-able)."""
+
+    ensemble: object
+    tests: list  # the members' own ElasticTest (sequential references, seating record)
+    gauge: np.ndarray  # (K, N)
+    constrained: np.ndarray  # (K, N, 3)
+    moved: np.ndarray  # (K, W, 2)
+    width: np.ndarray  # (K,)
+
+    def measure(self, params) -> dict:
+        ens = self.ensemble
+        return jax.vmap(lambda *a: _response(ens.sim, params, *a))(
+            ens.state, ens.nbrs, self.gauge, self.constrained, self.moved, self.width)
+
+
+def ensemble_elastic_test(specimens, solid: Solid, **options) -> EnsembleElasticTest:
+    """:func:`elastic_test` (``options`` its keywords) on every specimen (objects with
+    ``positions`` and ``radii``), stacked; padding discs are held and gauge nothing."""
+    tests = [elastic_test(sp.positions, sp.radii, solid, **options) for sp in specimens]
+    ens = stack_members([t.sim for t in tests], [t.state for t in tests],
+                        [t.nbrs for t in tests], same_time_step=False)
+    n_total = ens.state.r0.shape[1]
+
+    def padded(a, fill):
+        pad = np.full((n_total - a.shape[0],) + a.shape[1:], fill, a.dtype)
+        return np.concatenate([a, pad])
+
+    return EnsembleElasticTest(
+        ensemble=ens, tests=tests,
+        gauge=np.stack([padded(t.gauge, 0.0) for t in tests]),
+        constrained=np.stack([padded(t.constrained, True) for t in tests]),
+        moved=np.stack([t.moved for t in tests]),
+        width=np.array([t.width for t in tests]))

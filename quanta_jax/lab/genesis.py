@@ -68,6 +68,7 @@ VESSEL = "flat walls"
 PROCEDURE = "FIRE relaxations, floaters grown, rectangle uncarved"
 # growth of the radius scale past the target porosity while the packing is unjammed
 GROWTH, GROWTH_STEPS = 0.005, 20
+JAMMED_FRACTION = 0.01  # a packing below 1 % of the target stress is unjammed for the search
 
 
 @dataclasses.dataclass(frozen=True)
@@ -214,7 +215,8 @@ def jam_to_stress(spec: GenesisSpec, positions, r_hat, scale, log=None) -> tuple
     p(s) = -sigma_0(s) is about linear above the jamming scale and 0 below it, so: an affine
     Newton step from the first jammed point (undershoots, see :func:`_strain`), then secant
     steps through the last two points above the target, false position once a point below
-    it is known, bisection where that point is unjammed (p = 0).  Every
+    it is known, bisection where that point is unjammed (p below ``JAMMED_FRACTION`` of
+    the target).  Every
     relaxation starts from the last packing above the target, so the structure is the one
     jammed from the top (P&C: grown too dense, then released to sigma_0)."""
     lo, hi = vessel_box(spec)
@@ -253,7 +255,11 @@ def jam_to_stress(spec: GenesisSpec, positions, r_hat, scale, log=None) -> tuple
             new = sa + (target - pa) * (sa - previous[0]) / (pa - previous[1])
         if below is not None:
             (sb, pb) = below[0], -below[1].mean_stress
-            if pb > 0:  # jammed on both sides: false position
+            # jammed on both sides: false position; a point barely jammed (a stress far
+            # below the target, at the jamming point's kink of p(s)) counts as unjammed,
+            # or false position from the far side stagnates there (measured: 60 trials
+            # at 26 Pa against 0.1 MPa)
+            if pb > JAMMED_FRACTION * target:
                 new = sa + (target - pa) * (sb - sa) / (pb - pa)
             elif not sb < new < sa:
                 new = 0.5 * (sa + sb)

@@ -41,6 +41,7 @@ from quanta_jax.physics.bpm.wall_contact import wall_stiffness
 # stable below ~2 / sqrt(sum of a disc's stiffnesses) ~ 0.6 with ~6 contacts per disc
 DT_START, DT_MAX, N_MIN, F_INC, F_DEC, ALPHA_START, F_ALPHA = 0.05, 0.25, 5, 1.1, 0.5, 0.1, 0.99
 SKIN = 0.5  # neighbour-list skin, in units of R_max
+FORCE_FLOOR = 1e5  # in units of the positions' rounding: below it a packing is unjammed
 
 
 @dataclasses.dataclass
@@ -80,33 +81,40 @@ def packing_forces(x, radius, pairs, lo, hi):
 _packing_forces = jax.jit(packing_forces)  # one compilation, not one per primitive
 
 
+def mean_contact_force(f, fw):
+    """mean_c |f_c| over the touching disc and wall contacts (0 with none)."""
+    fc = jnp.concatenate([f, fw.ravel()])
+    return jnp.sum(fc) / jnp.maximum(jnp.sum(fc > 0), 1)
+
+
 def unbalanced_ratio(force, f, fw):
     """mean_i |F_i| / mean_c |f_c| over the touching contacts (0 with no contact)."""
-    fc = jnp.concatenate([f, fw.ravel()])
-    touching = jnp.sum(fc > 0)
-    mean_fc = jnp.sum(fc) / jnp.maximum(touching, 1)
+    mean_fc = mean_contact_force(f, fw)
     mean_f = jnp.mean(jnp.linalg.norm(force, axis=1))
-    return jnp.where(touching > 0, mean_f / jnp.maximum(mean_fc, 1e-300), 0.0)
+    return jnp.where(mean_fc > 0, mean_f / jnp.maximum(mean_fc, 1e-300), 0.0)
 
 
 _unbalanced_ratio = jax.jit(unbalanced_ratio)
 
 
 @jax.jit
-def _fire(x, v, dt, alpha, n_pos, radius, pairs, lo, hi, tol, max_moved, max_iterations):
-    """FIRE iterations until the ratio is below ``tol``, a disc has moved ``max_moved`` from
-    the start (the contact list is stale) or ``max_iterations``."""
+def _fire(x, v, dt, alpha, n_pos, radius, pairs, lo, hi, tol, max_moved, max_iterations,
+          force_floor):
+    """FIRE iterations until the ratio is below ``tol``, the mean contact force below
+    ``force_floor`` (unjammed to rounding: see :func:`relax`), a disc has moved
+    ``max_moved`` from the start (the contact list is stale) or ``max_iterations``."""
     x_start = x
 
     def cond(c):
-        x, _, _, _, _, it, ratio = c
+        x, _, _, _, _, it, ratio, fc = c
         moved = jnp.max(jnp.abs(x - x_start))
-        return (ratio > tol) & (moved < max_moved) & (it < max_iterations)
+        return (ratio > tol) & (fc > force_floor) & (moved < max_moved) & (it < max_iterations)
 
     def body(c):
-        x, v, dt, alpha, n_pos, it, _ = c
+        x, v, dt, alpha, n_pos, it, _, _ = c
         force, f, fw, _, _ = packing_forces(x, radius, pairs, lo, hi)
         ratio = unbalanced_ratio(force, f, fw)
+        fc = mean_contact_force(f, fw)
         power = jnp.sum(force * v)
         f_norm = jnp.linalg.norm(force)
         mixed = (1 - alpha) * v + alpha * jnp.linalg.norm(v) * force / jnp.maximum(f_norm,
@@ -121,9 +129,10 @@ def _fire(x, v, dt, alpha, n_pos, radius, pairs, lo, hi, tol, max_moved, max_ite
         alpha = jnp.where(grow, alpha * F_ALPHA, jnp.where(downhill, alpha, ALPHA_START))
         n_pos = jnp.where(downhill, n_pos + 1, 0)
         v = v + dt * force
-        return x + dt * v, v, dt, alpha, n_pos, it + 1, ratio
+        return x + dt * v, v, dt, alpha, n_pos, it + 1, ratio, fc
 
-    init = (x, v, dt, alpha, n_pos, jnp.int32(0), jnp.asarray(jnp.inf, x.dtype))
+    init = (x, v, dt, alpha, n_pos, jnp.int32(0), jnp.asarray(jnp.inf, x.dtype),
+            jnp.asarray(jnp.inf, x.dtype))
     return jax.lax.while_loop(cond, body, init)
 
 
@@ -145,7 +154,12 @@ def relax(positions, radii, lo, hi, modulus: float, tol: float = 1e-4,
           max_iterations: int = 2_000_000) -> Packing:
     """Minimise the contact energy of discs ``radii`` [m] from ``positions`` [m] in the box
     [lo, hi] [m] (contact modulus E_c [Pa]) until the unbalanced-force ratio is below
-    ``tol``; see the module docstring."""
+    ``tol``; see the module docstring.  Just above the jamming point the overlaps shrink
+    to the rounding of the positions (eps |x|), which then sets a floor under the ratio
+    (measured: overlaps ~1e-13 R_min, ratio stuck at 0.013-0.04); a packing whose mean
+    contact force falls below ``FORCE_FLOOR`` eps |x|_max E_c R_min t (a mean stress of
+    ~1e-9 E_c, ~1e-3 of P&C's 0.1 MPa) is returned as it is: unjammed for the stress
+    search, which never keeps it."""
     dtype = real_dtype("float64")
     unit = float(np.min(radii))
     r = np.asarray(radii, float) / unit
@@ -155,18 +169,20 @@ def relax(positions, radii, lo, hi, modulus: float, tol: float = 1e-4,
     v = jnp.zeros(x.shape, dtype)
     dt, alpha = jnp.asarray(DT_START, dtype), jnp.asarray(ALPHA_START, dtype)
     n_pos = jnp.int32(0)
-    used, ratio = 0, math.inf
+    used, ratio, fc = 0, math.inf, math.inf
     args = [jnp.asarray(a, dtype) for a in (r, lo_, hi_)]
-    while ratio > tol:
+    floor = FORCE_FLOOR * float(np.finfo(np.float64).eps) * float(
+        np.max(np.abs(np.concatenate([lo_, hi_]))))
+    while ratio > tol and fc > floor:
         if used >= max_iterations:
             raise RuntimeError(f"jamming: unbalanced-force ratio {ratio:.3g} after {used} FIRE "
                                f"iterations (goal {tol:g})")
         # ~4 candidate pairs per disc at porosity 0.16 within 2.5 R_max
         pairs = jnp.asarray(_pairs(x, 2 * r.max() + skin, _pow2(6 * len(r))))
-        xj, v, dt, alpha, n_pos, it, ratio = _fire(
+        xj, v, dt, alpha, n_pos, it, ratio, fc = _fire(
             jnp.asarray(x, dtype), v, dt, alpha, n_pos, args[0], pairs, args[1], args[2],
-            tol, skin / 2, max_iterations - used)
-        x, used, ratio = np.asarray(xj), used + int(it), float(ratio)
+            tol, skin / 2, max_iterations - used, floor)
+        x, used, ratio, fc = np.asarray(xj), used + int(it), float(ratio), float(fc)
     sigma, ratio = packing_stress(x * unit, radii, lo, hi, modulus)
     return Packing(x * unit, sigma, ratio, used)
 

@@ -27,9 +27,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from quanta_jax.driver.simulation import prepare
+from quanta_jax.lab.ensemble import common_time_step, stack_members
 from quanta_jax.lab.genesis import GenesisSpec, cached_genesis
 from quanta_jax.lab.rollout import differentiable_rollout, rollout
-from quanta_jax.lab.virtual_tests import Loading, max_platen_speed, platen_load, platen_scene
+from quanta_jax.lab.virtual_tests import MAX_PLATEN_ADVANCE, Loading, platen_load, platen_scene
 from quanta_jax.scenes.model import SMOOTH_BREAKAGE_WINDOW, Solid
 
 KINDS = ("uniaxial", "brazilian")
@@ -62,49 +63,106 @@ class StrengthTest:
         return self.sim.dt
 
 
+def _strength_scene(positions, radii, solid: Solid, kind: str, viscous_damping: float,
+                    breakage: str, breakage_window: float, contact_damping: float,
+                    precision: str, speed: float = 0.0, breakage_time: float = 0.0,
+                    dt: float | None = None):
+    solid = dataclasses.replace(solid, normal_damping=contact_damping,
+                                shear_damping=contact_damping)
+    dashpots = ("contact_dashpots",) if contact_damping > 0 else ()
+    loading = Loading(platen_speed=speed, local_damping=0.0, precision=precision)
+    scene = platen_scene(positions, radii, solid, loading, f"{kind}_strength")
+    return scene.replace(
+        effects=("parallel_bonds", "linear_contact", "wall_contacts", "viscous_damping")
+        + dashpots,
+        local_damping=0.0, viscous_damping=viscous_damping,
+        bonding=dataclasses.replace(scene.bonding, breakage=breakage,
+                                    breakage_window=breakage_window,
+                                    breakage_time=breakage_time),
+        numerics=dataclasses.replace(scene.numerics, dt=dt))
+
+
+def _extent(positions, radii, axis: int) -> float:
+    return float((positions[:, axis] + radii).max() - (positions[:, axis] - radii).min())
+
+
+def _stress_scale(kind: str, width: float, thickness: float) -> float:
+    return (1.0 / (width * thickness) if kind == "uniaxial"
+            else 2.0 / (math.pi * width * thickness))
+
+
+def _platen_speed(radii, dt: float, strain_per_step: float, height: float) -> float:
+    speed = strain_per_step * height / (2.0 * dt)
+    v_max = MAX_PLATEN_ADVANCE * float(np.min(radii)) / dt  # as max_platen_speed
+    if speed > v_max:
+        raise ValueError(f"strain_per_step = {strain_per_step:g} moves the platens faster "
+                         f"than {v_max:.4g} m/s: lower it")
+    return speed
+
+
 def strength_test(positions, radii, solid: Solid, kind: str, n_steps: int,
                   strain_per_step: float, viscous_damping: float, breakage: str = "smooth",
                   breakage_window: float = SMOOTH_BREAKAGE_WINDOW,
                   breakage_steps: float = BREAKAGE_STEPS,
                   contact_damping: float = CONTACT_DAMPING,
-                  precision: str = "float64") -> StrengthTest:
+                  precision: str = "float64", dt: float | None = None) -> StrengthTest:
     """The platen test of ``kind`` ('uniaxial': rectangle; 'brazilian': disc) on the given
     specimen: the platens close by ``strain_per_step`` (= 2 v dt / H) each time step (so
     the resolution of the loading in steps does not depend on dt), viscous damping
     c = ``viscous_damping`` [1/s], the given breakage (``breakage_steps``: the damage-rate
     limit t_D in time steps, 0 for none); ``contact_damping`` > 0 adds contact dashpots of
     that critical-damping ratio (normal and shear), which damp the disc-scale vibrations
-    that mass-proportional damping leaves."""
+    that mass-proportional damping leaves.  ``dt``: a time step below the critical one
+    (default: the scene's own)."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
     positions, radii = np.asarray(positions, float), np.asarray(radii, float)
-    height = float((positions[:, 1] + radii).max() - (positions[:, 1] - radii).min())
-    solid = dataclasses.replace(solid, normal_damping=contact_damping,
-                                shear_damping=contact_damping)
-    dashpots = ("contact_dashpots",) if contact_damping > 0 else ()
-
-    def scene_at(speed, breakage_time=0.0):
-        loading = Loading(platen_speed=speed, local_damping=0.0, precision=precision)
-        scene = platen_scene(positions, radii, solid, loading, f"{kind}_strength")
-        return scene.replace(
-            effects=("parallel_bonds", "linear_contact", "wall_contacts", "viscous_damping")
-            + dashpots,
-            local_damping=0.0, viscous_damping=viscous_damping,
-            bonding=dataclasses.replace(scene.bonding, breakage=breakage,
-                                        breakage_window=breakage_window,
-                                        breakage_time=breakage_time))
-
-    probe = prepare(scene_at(0.0))  # the time step does not depend on the platen speed
-    speed = strain_per_step * height / (2.0 * probe.dt)
-    if speed > max_platen_speed(probe):
-        raise ValueError(f"strain_per_step = {strain_per_step:g} moves the platens faster "
-                         f"than {max_platen_speed(probe):.4g} m/s: lower it")
-    sim = prepare(scene_at(speed, breakage_steps * probe.dt))
-    width = float((positions[:, 0] + radii).max() - (positions[:, 0] - radii).min())
-    thickness = sim.scene.thickness
-    scale = (1.0 / (width * thickness) if kind == "uniaxial"
-             else 2.0 / (math.pi * width * thickness))
+    common = (solid, kind, viscous_damping, breakage, breakage_window, contact_damping,
+              precision)
+    scene_dt = dt
+    if dt is None:  # the time step does not depend on the platen speed
+        dt = prepare(_strength_scene(positions, radii, *common)).dt
+    speed = _platen_speed(radii, dt, strain_per_step, _extent(positions, radii, 1))
+    sim = prepare(_strength_scene(positions, radii, *common, speed=speed,
+                                  breakage_time=breakage_steps * dt, dt=scene_dt))
+    scale = _stress_scale(kind, _extent(positions, radii, 0), sim.scene.thickness)
     return StrengthTest(sim=sim, kind=kind, n_steps=n_steps, scale=scale)
+
+
+@dataclasses.dataclass(frozen=True)
+class EnsembleStrengthTest:
+    """A platen test on K specimens as one batch (``lab.ensemble``): ``ensemble`` (its
+    ``sim`` the template), ``scales`` (K,) each member's peak stress / platen reaction."""
+
+    ensemble: object
+    kind: str
+    n_steps: int
+    scales: np.ndarray
+
+    @property
+    def dt(self) -> float:
+        return self.ensemble.sim.dt
+
+
+def ensemble_strength_test(specimens, solid: Solid, kind: str, n_steps: int,
+                           strain_per_step: float, viscous_damping: float, **options
+                           ) -> EnsembleStrengthTest:
+    """:func:`strength_test` (same keywords in ``options``) on every specimen of
+    ``specimens`` (objects with ``positions`` and ``radii``), at the common time step,
+    stacked into one :class:`EnsembleStrengthTest` (each member's platens close at its own
+    speed, the same strain per step)."""
+    common = (solid, kind, viscous_damping, options.get("breakage", "smooth"),
+              options.get("breakage_window", SMOOTH_BREAKAGE_WINDOW),
+              options.get("contact_damping", CONTACT_DAMPING),
+              options.get("precision", "float64"))
+    dt = common_time_step([prepare(_strength_scene(np.asarray(sp.positions, float),
+                                                   np.asarray(sp.radii, float), *common)).dt
+                           for sp in specimens])
+    tests = [strength_test(sp.positions, sp.radii, solid, kind, n_steps, strain_per_step,
+                           viscous_damping, dt=dt, **options) for sp in specimens]
+    ensemble = stack_members([t.sim for t in tests])
+    return EnsembleStrengthTest(ensemble=ensemble, kind=kind, n_steps=n_steps,
+                                scales=np.array([t.scale for t in tests]), tests=tests)
 
 
 def small_strength_test(kind: str, solid: Solid, breakage: str = "smooth",
@@ -114,6 +172,35 @@ def small_strength_test(kind: str, solid: Solid, breakage: str = "smooth",
     sp = cached_genesis(SMALL_SPECIMENS[kind])
     load = SMALL_LOADING | {"n_steps": n_steps}
     return strength_test(sp.positions, sp.radii, solid, kind, breakage=breakage, **load)
+
+
+def _peak_rollout(sim, n_steps: int, checkpoint: str, temperature: float):
+    """``peak(params, state, nbrs, scale)``: the (softmax) peak platen stress of ``n_steps``
+    of ``sim.step`` from ``state`` (see :func:`differentiable_peak_stress`)."""
+    def peak(params, state, nbrs, scale):
+        t_load = temperature / scale  # in platen-load units
+
+        def step(carry, nbrs, params):
+            state, acc = carry
+            state, nbrs = sim.step(state, nbrs, params)
+            load = platen_load(state.walls)
+            if temperature <= 0:
+                return (state, jnp.maximum(acc, load)), nbrs
+            # online softmax: the running max m only keeps exp() in range (peak_T does not
+            # depend on it)
+            m, z, zs = acc
+            m_new = jnp.maximum(m, load)
+            old, now = jnp.exp((m - m_new) / t_load), jnp.exp((load - m_new) / t_load)
+            return (state, (m_new, z * old + now, zs * old + load * now)), nbrs
+
+        state = sim.init(state, nbrs, params)
+        zero = jnp.zeros((), state.u.dtype)
+        start = zero if temperature <= 0 else (zero, zero, zero)
+        (_, acc), _ = differentiable_rollout(step, (state, start), params, n_steps,
+                                             checkpoint, nbrs=nbrs)
+        return scale * (acc if temperature <= 0 else acc[2] / acc[1])
+
+    return peak
 
 
 def differentiable_peak_stress(test: StrengthTest, checkpoint: str = "nested",
@@ -132,34 +219,24 @@ def differentiable_peak_stress(test: StrengthTest, checkpoint: str = "nested",
     function.  The neighbour list is the one allocated at t = 0: check
     :func:`stress_history`'s overflow guard once for a new specimen and speed."""
     sim = test.sim
-    t_load = temperature / test.scale  # in platen-load units
+    rollout_peak = _peak_rollout(sim, test.n_steps, checkpoint, temperature)
+    return lambda params: rollout_peak(params, sim.state, sim.nbrs, test.scale)
 
-    def step(carry, nbrs, params):
-        state, peak = carry
-        state, nbrs = sim.step(state, nbrs, params)
-        load = platen_load(state.walls)
-        if temperature <= 0:
-            return (state, jnp.maximum(peak, load)), nbrs
-        # online softmax: the running max m only keeps exp() in range (peak_T does not
-        # depend on it)
-        m, z, zs = peak
-        m_new = jnp.maximum(m, load)
-        old, now = jnp.exp((m - m_new) / t_load), jnp.exp((load - m_new) / t_load)
-        return (state, (m_new, z * old + now, zs * old + load * now)), nbrs
 
-    def peak(params):
-        state = sim.init(sim.state, sim.nbrs, params)
-        zero = jnp.zeros((), state.u.dtype)
-        start = zero if temperature <= 0 else (zero, zero, zero)
-        (_, acc), _ = differentiable_rollout(step, (state, start), params, test.n_steps,
-                                             checkpoint, nbrs=sim.nbrs)
-        return test.scale * (acc if temperature <= 0 else acc[2] / acc[1])
-
-    return peak
+def ensemble_peak_stress(test: EnsembleStrengthTest, checkpoint: str = "nested",
+                         temperature: float = 0.0):
+    """``peaks(params) -> (K,)`` :func:`differentiable_peak_stress` of every member of an
+    :class:`EnsembleStrengthTest`, one program vmapped over the members (shared params)."""
+    ens = test.ensemble
+    rollout_peak = _peak_rollout(ens.sim, test.n_steps, checkpoint, temperature)
+    batched = jax.vmap(rollout_peak, in_axes=(None, 0, 0, 0))
+    scales = jnp.asarray(test.scales, ens.state.u.dtype)
+    return lambda params: batched(params, ens.state, ens.nbrs, scales)
 
 
 def forward_jacobian_peak(peak_of_values):
-    """``peak_of_values(values) -> ()`` (``values`` a (V,) array) with a custom JVP: the
+    """``peak_of_values(values) -> ()`` or ``(K,)`` (``values`` a (V,) array; K peaks of an
+    ensemble) with a custom JVP: the
     Jacobian by forward mode along every direction at once (one vmapped ``jax.jvp``, which
     carries the tangents step by step and stores no trajectory), the tangent J @ t.  So a
     solver that linearises and transposes (optimistix's least squares) keeps only J, not the
@@ -174,7 +251,7 @@ def forward_jacobian_peak(peak_of_values):
         basis = jnp.eye(x.shape[0], dtype=x.dtype)
         y, jac = jax.vmap(lambda e: jax.jvp(peak_of_values, (x,), (e,)),
                           out_axes=(None, 0))(basis)
-        return y, jac @ t
+        return y, jnp.tensordot(t, jac, 1)
 
     return peak
 
