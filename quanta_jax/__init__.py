@@ -3,9 +3,9 @@ __version__ = "0.1.0"
 
 from quanta_jax.driver.run import RunResult, run  # noqa: E402
 from quanta_jax.driver.simulation import Simulation, prepare  # noqa: E402
-from quanta_jax.io.hdf5 import load  # noqa: E402
+from quanta_jax.io.hdf5 import OutputError, load  # noqa: E402
 from quanta_jax.scenes import Scene, SceneError, validate  # noqa: E402
 from quanta_jax.scenes.cases import case_names, load_case  # noqa: E402
 
-__all__ = ["RunResult", "Scene", "SceneError", "Simulation", "case_names", "load", "load_case",
-           "prepare", "run", "validate"]
+__all__ = ["OutputError", "RunResult", "Scene", "SceneError", "Simulation", "case_names",
+           "load", "load_case", "prepare", "run", "validate"]

@@ -8,20 +8,25 @@ from pathlib import Path
 
 def _run(args):
     from quanta_jax.driver.guards import InstabilityError
-    from quanta_jax.driver.run import run
+    from quanta_jax.driver.run import RunInterrupted, run
     from quanta_jax.scenes.cases import resolve_scene
 
     scene = resolve_scene(args.scene)
     if args.precision:
         scene = scene.with_numerics(precision=args.precision)
-    if args.t_end:
+    if args.t_end is not None:  # --t-end 0 is refused by the validator, not ignored
         scene = scene.with_numerics(t_end=args.t_end)
     out = Path(args.out) if args.out else Path("out") / f"{scene.name}.h5"
     try:
-        run(scene, out=out, progress=not args.no_progress, keep_frames=False)
+        run(scene, out=out, progress=not args.no_progress, keep_frames=False,
+            overwrite=args.overwrite)
     except InstabilityError as err:
         print(f"error: {err}", file=sys.stderr)
         return 3
+    except KeyboardInterrupt as err:  # the run loop has closed the file
+        where = f"{out} keeps the frames written so far" if out.exists() else "no frame written"
+        print(f"interrupted ({err or 'SIGINT'}): {where}", file=sys.stderr)
+        return err.exit_code if isinstance(err, RunInterrupted) else 130
     print(f"wrote {out} and {out.with_suffix('.xdmf')} (open the .xdmf in ParaView)")
     return 0
 
@@ -103,7 +108,10 @@ def main(argv=None) -> int:
 
     r = sub.add_parser("run", help="run a scene (TOML path or bundled case name)")
     r.add_argument("scene", help="path to a scene .toml, or a bundled case (see 'quanta cases')")
-    r.add_argument("--out", help="output HDF5 file (default out/<scene>.h5)")
+    r.add_argument("--out", help="output HDF5 file (default out/<scene>.h5); an earlier "
+                   "run's file there is moved to NAME.1.h5, ...")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace an earlier run's --out file instead of moving it aside")
     r.add_argument("--precision", choices=["float32", "float64"], help="override precision")
     r.add_argument("--t-end", type=float, help="override the end time [s]")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")

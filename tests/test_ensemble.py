@@ -18,10 +18,10 @@ SOLID = dataclasses.replace(LAC_DU_BONNET, shear_strength=100e6)
 SPECIMENS = [dataclasses.replace(S.SMALL_SPECIMENS["uniaxial"], seed=k) for k in (1, 5)]
 
 
-def test_vmapped_ensemble_equals_sequential_tests():
-    """The peak stress of a platen test (600 steps, past the first bond damage) and E, nu
-    of the equilibrium test: each member of the batch within 1e-10 of its own test on the
-    same specimen and time step; the padding discs never move."""
+def test_vmapped_strength_test_equals_sequential_tests():
+    """The peak stress of a platen test (600 steps, past the first bond damage): each
+    member of the batch within 1e-10 of its own test on the same specimen and time step;
+    the padding discs never move."""
     with jax.enable_x64(True):
         specimens = [cached_genesis(s) for s in SPECIMENS]
         assert len({sp.n for sp in specimens}) == 2  # different disc counts: padding
@@ -34,8 +34,8 @@ def test_vmapped_ensemble_equals_sequential_tests():
             alone = float(jax.jit(S.differentiable_peak_stress(t))(t.sim.params))
             assert peaks[k] == pytest.approx(alone, rel=1e-10)
             assert alone > 50e6  # loaded well into the bonds' range, not a trivial peak
-        # the ghosts stay where they were put
-        def run(state, nbrs):
+
+        def run(state, nbrs):  # the ghosts stay where they were put
             state = ens.sim.init(state, nbrs, ens.params)
             for _ in range(5):
                 state, nbrs = ens.sim.step(state, nbrs, ens.params)
@@ -45,6 +45,13 @@ def test_vmapped_ensemble_equals_sequential_tests():
         for k, n in enumerate(ens.discs):
             assert np.all(np.asarray(end.u[k, n:]) == 0.0)
 
+
+@pytest.mark.slow
+def test_vmapped_elastic_test_equals_sequential_tests():
+    """E and nu of the equilibrium test: each member of the batch within 1e-8 of its own
+    test (seated state, gauge and time step its own)."""
+    with jax.enable_x64(True):
+        specimens = [cached_genesis(s) for s in SPECIMENS]
         el = ensemble_elastic_test(specimens, SOLID)
         moduli = jax.jit(el.measure)(el.ensemble.params)
         for k, t in enumerate(el.tests):

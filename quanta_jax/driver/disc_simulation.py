@@ -199,6 +199,22 @@ def disc_model(scene: Scene, dt: float, domain: Domain, nfns) -> DiscModel:
                      breakage_time=float(scene.bonding.breakage_time))
 
 
+def _disc_schedule(scene: Scene, discs: dict, bonds):
+    """``(limits, (dt, chunk steps, chunks, frame chunks))``: the stability limits and the
+    output schedule of a disc scene."""
+    num = scene.numerics
+    limits = critical_time_step(scene, discs, bonds)
+    dt_max = num.dt if num.dt is not None else min(limits.values())
+    return limits, schedule(output_times(scene), dt_max, num.max_chunk_steps)
+
+
+def disc_time_step(scene: Scene) -> float:
+    """The time step :func:`prepare_discs` takes for ``scene`` [s], without building the
+    simulation (no neighbour search, no compilation)."""
+    discs = scene_discs(scene)
+    return _disc_schedule(scene, discs, scene_bonds(scene, discs))[1][0]
+
+
 def prepare_discs(scene: Scene) -> Simulation:
     """Build a disc scene (already validated)."""
     num = scene.numerics
@@ -208,9 +224,7 @@ def prepare_discs(scene: Scene) -> Simulation:
     state = initial_disc_state(scene, discs, bonds, dtype)
     params = solid_params(scene, discs, dtype)
     domain = scene_domain(scene)
-    limits = critical_time_step(scene, discs, bonds)
-    dt_max = num.dt if num.dt is not None else min(limits.values())
-    dt, chunk, n_chunks, frames = schedule(output_times(scene), dt_max, num.max_chunk_steps)
+    limits, (dt, chunk, n_chunks, frames) = _disc_schedule(scene, discs, bonds)
     state, nfns, nbrs = contact_neighbours(scene, discs, state, domain)
     model = disc_model(scene, dt, domain, nfns)
     init, step = build_disc_step(model)

@@ -9,7 +9,10 @@ the host.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import signal
+import threading
 import time
 from pathlib import Path
 from typing import Optional
@@ -22,8 +25,9 @@ from quanta_jax.core.neighbours import cell_list_overflowed, pair_buffer_overflo
 from quanta_jax.driver.guards import InstabilityError, diagnose, is_healthy
 from quanta_jax.driver.progress import Progress
 from quanta_jax.driver.simulation import Simulation, prepare
-from quanta_jax.io.hdf5 import RunWriter
+from quanta_jax.io.hdf5 import RunWriter, claim_output
 from quanta_jax.scenes.model import Scene
+from quanta_jax.scenes.validate import validate
 
 MAX_REALLOCATIONS = 8
 MAX_PAIRS_PER_PARTICLE = 100  # a 2D kernel support holds ~10-30 neighbours at rest
@@ -180,23 +184,85 @@ def _settled(sim, budget, state, nbrs) -> bool:
     return strain > 0 and float(b["kinetic"]) < ratio * strain
 
 
+class RunInterrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM stopped a run between two chunks; the file keeps every finished
+    frame, with status "interrupted".  ``exit_code``: 128 + the signal number."""
+
+    def __init__(self, signum: int):
+        super().__init__(f"stopped by {signal.Signals(signum).name}")
+        self.exit_code = 128 + signum
+
+
+class _StopRequest:
+    """Set by SIGINT/SIGTERM; the run loop looks between chunks.  Raising from the handler
+    itself could land inside JAX's compilation and leave it half-done (the interpreter then
+    crashed at exit); a second signal does raise at once."""
+
+    def __init__(self):
+        self.signum = None
+
+    def handler(self, signum, frame):
+        if self.signum is not None:
+            raise RunInterrupted(signum)
+        self.signum = signum
+
+    def check(self):
+        if self.signum is not None:
+            raise RunInterrupted(self.signum)
+
+
+@contextlib.contextmanager
+def _stop_on_signals():
+    """A :class:`_StopRequest` that SIGINT and SIGTERM set (only the main thread can take
+    signals; elsewhere nothing is installed)."""
+    stop = _StopRequest()
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+    old = {s: signal.signal(s, stop.handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+
+
 def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
-        log=print) -> RunResult:
+        log=print, overwrite: bool = False) -> RunResult:
     """Run ``scene`` (a :class:`Scene`, TOML path, bundled case name, or an already
     prepared :class:`Simulation`) to its end time.
 
     Frames go to the HDF5 file ``out`` (if given) as soon as each is computed, and are kept
-    in memory when ``keep_frames``.  Raises :class:`InstabilityError` (after writing the last
-    good state to ``out``) when the run goes unstable.
+    in memory when ``keep_frames``.  ``out`` is checked and held before any compute
+    (``io.hdf5.claim_output``: a folder, an unwritable place or a file another run is
+    writing raise :class:`OutputError`; an earlier run's file is moved aside to
+    ``NAME.1.h5``, ... unless ``overwrite``).  Raises :class:`InstabilityError` (after
+    writing the last good state to ``out``) when the run goes unstable.  SIGINT and SIGTERM
+    end the run after the chunk in progress: the file keeps its frames with status
+    "interrupted", and :class:`RunInterrupted` is raised.
     """
+    with _stop_on_signals() as stop:
+        return _run(scene, out, progress, keep_frames, log, overwrite, stop)
+
+
+def _run(scene, out, progress, keep_frames, log, overwrite, stop) -> RunResult:
     from quanta_jax.scenes.cases import resolve_scene
 
     t0 = time.perf_counter()
-    if isinstance(scene, Simulation):
-        sim, scene = scene, scene.scene
-    else:
+    if not isinstance(scene, Simulation):
         scene = scene if isinstance(scene, Scene) else resolve_scene(scene)
-        sim = prepare(scene)
+        validate(scene)  # a bad scene fails before the output is touched
+    claim = claim_output(out, overwrite) if out is not None else None
+    if claim is not None and claim.moved is not None and log:
+        log(f"  the earlier {out} was moved to {claim.moved} (overwrite=True replaces it)")
+    try:
+        sim = scene if isinstance(scene, Simulation) else prepare(scene)
+        stop.check()
+    except BaseException:
+        if claim is not None:
+            claim.release(remove_if_empty=True)
+        raise
+    scene = sim.scene
     num = scene.numerics
     limits = ", ".join(f"{k} {v:.3g} s" for k, v in sim.limits.items())
     if log:
@@ -205,7 +271,7 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
         log(f"{scene.name}: {sim.state.n} particles{discs}, dt = {sim.dt:.4g} s "
             f"(limits: {limits}), "
             f"{sim.n_steps} steps in {sim.n_chunks} chunks of {sim.chunk_steps}, {num.precision}")
-    writer = RunWriter(out, scene, sim.params, sim.state) if out is not None else None
+    writer = RunWriter(claim, scene, sim.params, sim.state) if claim is not None else None
     frames = []
     state, nbrs, params = sim.state, sim.nbrs, sim.params
     chunk = make_chunk(sim)
@@ -222,6 +288,7 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
     status, message = "finished", ""
     try:
         for c in range(1, sim.n_chunks + 1):
+            stop.check()
             tc = time.perf_counter()
             new_state, new_nbrs = chunk(state, nbrs, params)
             redone = 0
@@ -285,8 +352,10 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
     except InstabilityError as err:
         status, message = "unstable", str(err)
         raise
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as err:
         status, message = "interrupted", f"interrupted at t = {float(state.t):.6g} s"
+        if isinstance(err, RunInterrupted):
+            message += f" ({err})"
         raise
     finally:
         bar.close()

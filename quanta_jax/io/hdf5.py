@@ -14,12 +14,17 @@ Layout (all numpy-readable with h5py)::
     /log             attrs: dt, steps, wall_time_s, compile_time_s, reallocations, limits
 
 Each frame is flushed as soon as it is written, so an interrupted run keeps every finished
-frame.
+frame.  A run holds its file for its whole duration (:func:`claim_output`, before any
+compute): a second run on the same file is refused and never truncates it, and a file left
+by an earlier run is moved aside (``NAME.1.h5``, ``NAME.2.h5``, ...) unless the caller asks
+to overwrite it.
 """
 from __future__ import annotations
 
 import dataclasses
+import fcntl
 import json
+import os
 from pathlib import Path
 from typing import Optional
 
@@ -39,15 +44,81 @@ def _leaf_name(path) -> str:
     return "/".join(str(getattr(k, "name", k)) for k in path)
 
 
-class RunWriter:
-    """Writes one run into ``path`` (truncating an existing file)."""
+class OutputError(ValueError):
+    """An output path that cannot take a run; the message names it and the fix."""
 
-    def __init__(self, path, scene, params, state):
+
+@dataclasses.dataclass
+class OutputClaim:
+    """A run file held for one run: ``lock`` is an open descriptor of ``path`` holding an
+    exclusive ``flock``; ``moved`` where the earlier file at ``path`` went (or None)."""
+
+    path: Path
+    lock: int
+    moved: Optional[Path] = None
+
+    def release(self, remove_if_empty: bool = False):
+        """Unlock; with ``remove_if_empty`` drop the file if nothing was written (a run
+        that stopped before its writer opened)."""
+        if remove_if_empty and os.fstat(self.lock).st_size == 0:
+            self.path.unlink(missing_ok=True)
+        os.close(self.lock)
+
+
+def claim_output(path, overwrite: bool = False) -> OutputClaim:
+    """Check the run file ``path`` before any compute and hold it for this run.
+
+    Refused with :class:`OutputError`: a folder, a file whose folder cannot be made or
+    written, a file another run holds (an exclusive ``flock`` on the file itself, released
+    by the kernel when that process ends, however it ends).  A file left by an earlier run
+    is renamed ``NAME.K.h5`` (the first free K; its ``.xdmf`` with it, pointing at the new
+    name) unless ``overwrite``, so no finished run is lost silently."""
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"--out {path} is a folder: name a file, e.g. {path / 'run.h5'}")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as err:
+        raise OutputError(f"--out {path}: cannot create or write it ({err.strerror}): "
+                          "choose a file in a writable folder") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise OutputError(f"--out {path} is being written by another run: wait for it to "
+                          "end or choose another --out (the file was not touched)") from None
+    if overwrite or os.fstat(fd).st_size == 0:
+        return OutputClaim(path, fd)
+    # an earlier run's file: move it aside and hold a new, empty file in its place
+    k = 1
+    while (aside := path.with_name(f"{path.stem}.{k}{path.suffix}")).exists():
+        k += 1
+    os.rename(path, aside)
+    xdmf = path.with_suffix(".xdmf")
+    if xdmf.exists():
+        text = xdmf.read_text().replace(f">{path.name}:/", f">{aside.name}:/")
+        aside.with_suffix(".xdmf").write_text(text)
+        xdmf.unlink()
+    try:
+        claim = claim_output(path, overwrite=True)
+    finally:
+        os.close(fd)
+    claim.moved = aside
+    return claim
+
+
+class RunWriter:
+    """Writes one run into the file of ``claim`` (:func:`claim_output`; a path is claimed
+    here, overwriting), which it releases when the run finishes."""
+
+    def __init__(self, claim, scene, params, state):
         from quanta_jax import __version__
 
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.f = h5py.File(self.path, "w")
+        self.claim = claim if isinstance(claim, OutputClaim) else claim_output(claim, True)
+        self.path = self.claim.path
+        # the claim's flock is the lock: HDF5's own would collide with it
+        self.f = h5py.File(self.path, "w", locking=False)
         self.f.attrs["quanta_jax_version"] = __version__
         self.f.attrs["scene_name"] = scene.name
         self.f.attrs["status"] = "running"
@@ -120,6 +191,7 @@ class RunWriter:
             lg.attrs[k] = json.dumps(v) if isinstance(v, (dict, list)) else v
         self.f.flush()
         self.f.close()
+        self.claim.release()
 
 
 @dataclasses.dataclass

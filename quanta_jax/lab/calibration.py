@@ -531,6 +531,10 @@ def run_study(path, out_dir, method: str | None = None, log=print) -> dict:
     t0 = time.perf_counter()
     with jax.enable_x64(True):
         specimens = study_specimens(data, log)
+        if "ucs" in data["targets"]:  # the Brazilian discs now: a genesis that fails
+            # should stop the study before the calibration, not after it
+            discs = study_specimens(data, log, {"shape": "disc", "height": 0.0}
+                                    | data.get("brazilian", {}))
         ensemble = "ensemble" in data
         solid = Solid(**data["solid"])
         targets, tol = data["targets"], data.get("tolerances", {})
@@ -575,9 +579,12 @@ def run_study(path, out_dir, method: str | None = None, log=print) -> dict:
                 history += [h | {"iteration": h["iteration"] + offset, "round": round_}
                             for h in res.history]
                 if "match_secant" in opt:
-                    params, test_values = _match_secant(specimens, solid, params, free,
-                                                        opt["match_secant"], targets, loading,
-                                                        report, log)
+                    params, test_values, factor = _match_secant(
+                        specimens, solid, params, free, opt["match_secant"], targets,
+                        loading, report, log)
+                    # the equilibrium E scales with the rescaled modulus: move its target
+                    # with it, or the next round's fit undoes the rescale
+                    shifted["youngs_modulus"] *= factor
                 if "match_test" not in opt:
                     break
                 # the uniaxial test's nu (secant, at 50 % of the peak) and UCS differ from
@@ -627,8 +634,6 @@ def run_study(path, out_dir, method: str | None = None, log=print) -> dict:
                    "ucs": [f.ucs for f in finals]}
         if "ucs" in targets:
             # the tensile strength that comes with it (Brazilian discs of the same width)
-            disc = {"shape": "disc", "height": 0.0} | data.get("brazilian", {})
-            discs = study_specimens(data, log, disc)
             members["brazilian"] = [brazilian(d.positions, d.radii, calibrated,
                                               dataclasses.replace(loading, post_peak=0.5)
                                               ).tensile_strength for d in discs]
@@ -662,24 +667,24 @@ def run_study(path, out_dir, method: str | None = None, log=print) -> dict:
 def _match_secant(specimens, solid, params, free, var, targets, loading, report, log):
     """One uniaxial test per specimen and one rescale of the modulus variable ``var`` so
     that the tests' mean secant E meets the target: ``(params, {youngs_modulus,
-    poisson_ratio, ucs})`` (the tests' mean nu and UCS, unchanged by the rescale).  The
-    equilibrium E is the tangent at the seat stress; the uniaxial test reports the secant
-    at 50 % of the peak, lower where microcracks open before it.  At fixed ratios and
-    strengths, scaling every stiffness by f scales the whole quasi-static curve's strain by
-    1/f (same forces, same breaks), so the rescale is exact."""
+    poisson_ratio, ucs}, f)`` (the tests' mean nu and UCS, unchanged by the rescale, and
+    the rescale factor f).  The equilibrium E is the tangent at the seat stress; the
+    uniaxial test reports the secant at 50 % of the peak, lower where microcracks open
+    before it.  At fixed ratios and strengths, scaling every stiffness by f scales the
+    whole quasi-static curve's strain by 1/f (same forces, same breaks), so the rescale is
+    exact."""
     material = _solid_from_params(solid, params)
     tests = [uniaxial_compression(sp.positions, sp.radii, material, loading)
              for sp in specimens]
     secant = float(np.mean([uc.youngs_modulus for uc in tests]))
+    factor = targets["youngs_modulus"] / secant
     value = current_values(params, {var: free[var]})[var]
-    params = apply(params, {var: free[var]},
-                   {var: value * targets["youngs_modulus"] / secant})
+    params = apply(params, {var: free[var]}, {var: value * factor})
     report["secant_before_match"] = secant
-    log(f"  uniaxial secant E {secant / 1e9:.5g} GPa: {var} x "
-        f"{targets['youngs_modulus'] / secant:.5f}")
+    log(f"  uniaxial secant E {secant / 1e9:.5g} GPa: {var} x {factor:.5f}")
     return params, {"youngs_modulus": targets["youngs_modulus"],
                     "poisson_ratio": float(np.mean([uc.poisson_ratio for uc in tests])),
-                    "ucs": float(np.mean([uc.ucs for uc in tests]))}
+                    "ucs": float(np.mean([uc.ucs for uc in tests]))}, factor
 
 
 def _solid_from_params(solid, params):

@@ -219,12 +219,13 @@ def stack_members(sims, states=None, nbrs=None, same_time_step: bool = True) -> 
     sizes = (max(x.cell_list_capacity or 0 for x in first) or None,
              max(x.max_occupancy for x in first))
     states_out, nbrs_out = [], []
+    carry = jax.jit(carry_contact_history, static_argnums=3)  # op by op: ~1 s of compiles
     for (p, n), old in zip(padded, nbrs):
         new = nfns.allocate(p.r0 + p.u, sizes=sizes)
         # the old list names "no pair" by n; in the padded layout that is n_total
         old_idx = jnp.where(old.idx >= n, n_total, old.idx)
         contacts = p.contacts.replace(key=old_idx[0] * n_total + old_idx[1])
-        p = p.replace(contacts=carry_contact_history(contacts, old_idx, new.idx, n_total))
+        p = p.replace(contacts=carry(contacts, old_idx, new.idx, n_total))
         states_out.append(p)
         nbrs_out.append(new)
     init, step = build_disc_step(model)

@@ -26,6 +26,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from quanta_jax.driver.disc_simulation import disc_time_step
 from quanta_jax.driver.simulation import prepare
 from quanta_jax.lab.ensemble import common_time_step, stack_members
 from quanta_jax.lab.genesis import GenesisSpec, cached_genesis
@@ -121,7 +122,7 @@ def strength_test(positions, radii, solid: Solid, kind: str, n_steps: int,
               precision)
     scene_dt = dt
     if dt is None:  # the time step does not depend on the platen speed
-        dt = prepare(_strength_scene(positions, radii, *common)).dt
+        dt = disc_time_step(_strength_scene(positions, radii, *common))
     speed = _platen_speed(radii, dt, strain_per_step, _extent(positions, radii, 1))
     sim = prepare(_strength_scene(positions, radii, *common, speed=speed,
                                   breakage_time=breakage_steps * dt, dt=scene_dt))
@@ -138,6 +139,7 @@ class EnsembleStrengthTest:
     kind: str
     n_steps: int
     scales: np.ndarray
+    tests: list  # the members' own StrengthTest (sequential references)
 
     @property
     def dt(self) -> float:
@@ -155,9 +157,9 @@ def ensemble_strength_test(specimens, solid: Solid, kind: str, n_steps: int,
               options.get("breakage_window", SMOOTH_BREAKAGE_WINDOW),
               options.get("contact_damping", CONTACT_DAMPING),
               options.get("precision", "float64"))
-    dt = common_time_step([prepare(_strength_scene(np.asarray(sp.positions, float),
-                                                   np.asarray(sp.radii, float), *common)).dt
-                           for sp in specimens])
+    dt = common_time_step([disc_time_step(_strength_scene(np.asarray(sp.positions, float),
+                                                          np.asarray(sp.radii, float),
+                                                          *common)) for sp in specimens])
     tests = [strength_test(sp.positions, sp.radii, solid, kind, n_steps, strain_per_step,
                            viscous_damping, dt=dt, **options) for sp in specimens]
     ensemble = stack_members([t.sim for t in tests])
