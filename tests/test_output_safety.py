@@ -1,6 +1,7 @@
 """The run file is checked and held before any compute (``io.hdf5.claim_output``): a folder
 or an unwritable place is refused with the fix, a file another process is writing is refused
-and left untouched, an earlier run's file is moved aside, never lost; SIGINT and SIGTERM end a run cleanly."""
+and left untouched, an earlier run's file is moved aside, never lost; SIGINT and SIGTERM end
+a run cleanly."""
 import os
 import signal
 import subprocess
