@@ -19,7 +19,8 @@ def _run(args):
     out = Path(args.out) if args.out else Path("out") / f"{scene.name}.h5"
     try:
         run(scene, out=out, progress=not args.no_progress, keep_frames=False,
-            overwrite=args.overwrite)
+            overwrite=args.overwrite,
+            max_memory=None if args.max_memory is None else args.max_memory * 2**30)
     except InstabilityError as err:
         print(f"error: {err}", file=sys.stderr)
         return 3
@@ -62,6 +63,11 @@ def _plot(args):
     from quanta_jax.plotting import animate, plot_frame
 
     d = load(args.file)
+    n = len(d.t)
+    if not args.animate and not -n <= args.frame < n:
+        print(f"error: --frame {args.frame}: {args.file} holds {n} frames (0 .. {n - 1}, or "
+              f"-1 .. -{n} from the end)", file=sys.stderr)
+        return 2
     ext = "gif" if args.animate else "png"
     out = Path(args.out) if args.out else Path(args.file).with_suffix(f".{args.field}.{ext}")
     if args.animate:
@@ -115,6 +121,9 @@ def main(argv=None) -> int:
     r.add_argument("--precision", choices=["float32", "float64"], help="override precision")
     r.add_argument("--t-end", type=float, help="override the end time [s]")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument("--max-memory", type=float, metavar="GIB",
+                   help="refuse a scene whose memory estimate exceeds this many GiB "
+                   "(default 80 %% of this machine's memory)")
     r.set_defaults(fn=_run)
 
     c = sub.add_parser("cases", help="list bundled cases")

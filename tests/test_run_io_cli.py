@@ -68,6 +68,8 @@ def test_cli_cases_run_info_plot(tmp_path, monkeypatch, capsys):
     assert "status finished" in capsys.readouterr().out
     assert main(["plot", "o.h5", "--field", "pressure", "--out", "p.png"]) == 0
     assert (tmp_path / "p.png").stat().st_size > 1000
+    assert main(["plot", "o.h5", "--frame", "99"]) == 2
+    assert "o.h5 holds 2 frames" in capsys.readouterr().err
     bad = tmp_path / "bad.toml"
     bad.write_text(scene.read_text().replace('"viscosity"', '"viscocity"'))
     assert main(["run", str(bad)]) == 2

@@ -1,5 +1,6 @@
 """Bad input: every invalid scene is refused before compute with an error naming the field."""
 import dataclasses
+import math
 from pathlib import Path
 
 import pytest
@@ -70,6 +71,22 @@ CASES = {
     "missing effect dependency": (BASE.replace(effects=("continuity", "viscosity", "body_force",
                                                         "adami_walls")), "effects[3]",
                                   "needs 'pressure'"),
+    # types and shapes (scenes.field_types), before any rule that computes with them
+    "infinite end time": (BASE.with_numerics(t_end=math.inf), "numerics.t_end", "finite"),
+    "spacing as a string": (BASE.with_numerics(dx="0.04"), "numerics.dx", "without quotes"),
+    "boolean for a number": (BASE.with_numerics(output_every=True), "numerics.output_every",
+                             "boolean"),
+    "body force of three components": (BASE.replace(body_force=(0.0, -9.81, 0.0)),
+                                       "body_force", "[x, y]"),
+    "NaN in the body force": (BASE.replace(body_force=(0.0, math.nan)), "body_force", "NaN"),
+    "NaN density": (_mat(BASE, density=math.nan), "materials[0] (water).density", "NaN"),
+    "wall layers as a float": (_group(BASE, 1, layers=3.0), "groups[1] (tank).layers",
+                               "whole number"),
+    "box of one corner": (_group(BASE, 0, box=((0.0, 0.0),)), "groups[0] (water).box",
+                          "[[x0, y0], [x1, y1]]"),
+    "effects as one string": (BASE.replace(effects="continuity"), "effects", "list of names"),
+    # size (scenes.size): refused before any particle is placed
+    "a trillion particles": (BASE.with_numerics(dx=1e-6), "numerics.dx", "GiB of memory"),
 }
 
 SOD = Scene.load(Path(__file__).parents[1] / "quanta_jax/scenes/cases/sod_shock_tube.toml")
@@ -131,3 +148,29 @@ def test_bundled_cases_are_valid():
 
     for name in case_names():
         validate(load_case(name))
+
+
+FLOAT = load_case("floating_cylinder")
+
+
+def test_a_disc_may_not_cut_into_a_wall_nor_displace_all_the_fluid():
+    disc = FLOAT.discs[0]
+    in_wall = FLOAT.replace(discs=(dataclasses.replace(disc, positions=((0.0, 0.2),)),))
+    assert_refused(in_wall, "discs[0] (float)", "cuts into the wall group groups[1] (tank)")
+    small = _group(FLOAT, 0, box=((0.32, 0.22), (0.48, 0.38)))
+    assert_refused(small, "groups[0] (water)", "the discs displace all 64 of its particles")
+
+
+def test_types_are_checked_when_a_scene_file_is_read():
+    text = BASE.to_toml().replace("dx = 0.05", 'dx = "0.05"')
+    with pytest.raises(SceneError, match=r"numerics.dx: must be a number, got the string"):
+        Scene.from_toml(text)
+
+
+def test_a_huge_scene_is_refused_at_once_and_a_limit_can_be_raised():
+    # counted from the geometry: placing the particles would ask for 5 TiB
+    with pytest.raises(SceneError, match="720,020,520,054 particles"):
+        validate(load_case("dam_break").with_numerics(dx=1e-6))
+    with pytest.raises(SceneError, match="above the limit of 0.5 GiB"):
+        validate(BASE, max_memory=0.5 * 2**30)
+    validate(BASE, max_memory=2 * 2**30)

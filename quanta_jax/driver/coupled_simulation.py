@@ -166,7 +166,8 @@ def prepare_coupled(scene: Scene) -> Simulation:
                                     float(np.min(np.asarray(fstate.mass))))
     disc_limits = critical_time_step(ss, discs, bonds)
     dt_max = num.dt if num.dt is not None else min(limits.values())
-    dt, chunk, n_chunks, frames = schedule(output_times(scene), dt_max, num.max_chunk_steps)
+    plan = schedule(output_times(scene), dt_max, num.max_chunk_steps)
+    dt = plan.dt
     substeps = max(1, math.ceil(dt / min(disc_limits.values()) * (1 - 1e-12))) \
         if disc_limits else 1
     limits |= {f"{k} (x {substeps} sub-steps)": v for k, v in disc_limits.items()}
@@ -223,8 +224,9 @@ def prepare_coupled(scene: Scene) -> Simulation:
                 jnp.concatenate([f_out, d_out]))
 
     sim = Simulation(scene=scene, model=model, state=state, params=params, nbrs=nbrs,
-                     init=init, step=step, dt=dt, chunk_steps=chunk, n_chunks=n_chunks,
-                     frame_chunks=frames, limits=limits, family="coupled",
+                     init=init, step=step, dt=dt, chunk_steps=plan.chunk_steps,
+                     n_chunks=plan.n_chunks, frame_chunks=plan.frames,
+                     chunk_counts=plan.counts, limits=limits, family="coupled",
                      frame_fields=frame_fields, health=health, max_variation=1.0,
                      substeps=substeps, body_groups=tuple(groups), reallocate=_reallocate)
     return sim

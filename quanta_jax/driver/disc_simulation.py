@@ -200,8 +200,8 @@ def disc_model(scene: Scene, dt: float, domain: Domain, nfns) -> DiscModel:
 
 
 def _disc_schedule(scene: Scene, discs: dict, bonds):
-    """``(limits, (dt, chunk steps, chunks, frame chunks))``: the stability limits and the
-    output schedule of a disc scene."""
+    """``(limits, Schedule)``: the stability limits and the output schedule of a disc
+    scene."""
     num = scene.numerics
     limits = critical_time_step(scene, discs, bonds)
     dt_max = num.dt if num.dt is not None else min(limits.values())
@@ -212,7 +212,7 @@ def disc_time_step(scene: Scene) -> float:
     """The time step :func:`prepare_discs` takes for ``scene`` [s], without building the
     simulation (no neighbour search, no compilation)."""
     discs = scene_discs(scene)
-    return _disc_schedule(scene, discs, scene_bonds(scene, discs))[1][0]
+    return _disc_schedule(scene, discs, scene_bonds(scene, discs))[1].dt
 
 
 def prepare_discs(scene: Scene) -> Simulation:
@@ -224,7 +224,8 @@ def prepare_discs(scene: Scene) -> Simulation:
     state = initial_disc_state(scene, discs, bonds, dtype)
     params = solid_params(scene, discs, dtype)
     domain = scene_domain(scene)
-    limits, (dt, chunk, n_chunks, frames) = _disc_schedule(scene, discs, bonds)
+    limits, plan = _disc_schedule(scene, discs, bonds)
+    dt = plan.dt
     state, nfns, nbrs = contact_neighbours(scene, discs, state, domain)
     model = disc_model(scene, dt, domain, nfns)
     init, step = build_disc_step(model)
@@ -234,8 +235,8 @@ def prepare_discs(scene: Scene) -> Simulation:
     max_speed = 0.2 * jnp.asarray(discs["radii"].min(), dtype) / dt
     return Simulation(
         scene=scene, model=model, state=state, params=params, nbrs=nbrs, init=init,
-        step=step, dt=dt, chunk_steps=chunk, n_chunks=n_chunks, frame_chunks=frames,
-        limits=limits, family="discs",
+        step=step, dt=dt, chunk_steps=plan.chunk_steps, n_chunks=plan.n_chunks,
+        frame_chunks=plan.frames, chunk_counts=plan.counts, limits=limits, family="discs",
         frame_fields=lambda s, n, p: disc_frame_fields(model, s, n, p),
         health=lambda s: disc_health(s, domain, max_speed), max_variation=1.0,
         budget=lambda s, n, p: energy_budget(model, s, n, p),

@@ -1,6 +1,7 @@
 """The run loop.
 
-Inside: ``lax.scan`` over ``chunk_steps`` steps, jitted, with the neighbour list updated
+Inside: ``lax.scan`` over ``chunk_steps`` steps (a loop of the chunk's own step count where
+the schedule's chunks differ in length), jitted, with the neighbour list updated
 (skin check) each step.  Outside, per chunk: neighbour-overflow check (reallocate from the
 end-of-chunk positions and redo the chunk; a chunk that overflows again is replayed step by
 step, since a non-finite particle overflows any list), health check (NaN/Inf, runaway
@@ -27,6 +28,7 @@ from quanta_jax.driver.progress import Progress
 from quanta_jax.driver.simulation import Simulation, prepare
 from quanta_jax.io.hdf5 import RunWriter, claim_output
 from quanta_jax.scenes.model import Scene
+from quanta_jax.scenes.size import scene_size
 from quanta_jax.scenes.validate import validate
 
 MAX_REALLOCATIONS = 8
@@ -44,21 +46,26 @@ class RunResult:
 
 
 def make_chunk(sim: Simulation):
-    """jit(scan) of ``chunk_steps`` steps; retraced only when the buffer size changes."""
+    """jit of one chunk: ``chunk(state, nbrs, params)`` scans ``chunk_steps`` steps,
+    ``chunk(state, nbrs, params, steps)`` (an int32 array) loops ``steps`` of them (a
+    schedule whose chunks differ in length, compiled once); retraced only when the buffer
+    size changes."""
     step = sim.step
 
-    def chunk(state, nbrs, params):
-        def body(carry, _):
+    def chunk(state, nbrs, params, steps=None):
+        def advance(carry):
             s, n = carry
             new, n = step(s, n, params)
             # once a rebuild overflows, the list misses pairs: hold the last good state so
             # the redone chunk's bigger list is sized from valid positions
             held = _overflow_flag(n)
             new = jax.tree_util.tree_map(lambda a, b: jnp.where(held, a, b), s, new)
-            return (new, n), None
+            return new, n
 
-        (state, nbrs), _ = jax.lax.scan(body, (state, nbrs), None, length=sim.chunk_steps)
-        return state, nbrs
+        if steps is None:
+            return jax.lax.scan(lambda c, _: (advance(c), None), (state, nbrs), None,
+                                length=sim.chunk_steps)[0]
+        return jax.lax.fori_loop(0, steps, lambda i, c: advance(c), (state, nbrs))
 
     return jax.jit(chunk)
 
@@ -115,7 +122,7 @@ def _unstable(sim, writer, out, state, nbrs, c, new_state, always=False):
     """Replay chunk ``c`` from its good start ``state`` one step at a time; raise
     :class:`InstabilityError` naming the first bad step and particles, with the last good
     state on disk.  If every step checks out, raise only when ``always``."""
-    found = diagnose(sim, state, nbrs, sim.chunk_steps)
+    found = diagnose(sim, state, nbrs, sim.steps_in_chunk(c))
     if found is None and not always:
         return
     msg, step, worst, good = found if found else (
@@ -228,7 +235,7 @@ def _stop_on_signals():
 
 
 def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
-        log=print, overwrite: bool = False) -> RunResult:
+        log=print, overwrite: bool = False, max_memory: Optional[float] = None) -> RunResult:
     """Run ``scene`` (a :class:`Scene`, TOML path, bundled case name, or an already
     prepared :class:`Simulation`) to its end time.
 
@@ -239,24 +246,30 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
     ``NAME.1.h5``, ... unless ``overwrite``).  Raises :class:`InstabilityError` (after
     writing the last good state to ``out``) when the run goes unstable.  SIGINT and SIGTERM
     end the run after the chunk in progress: the file keeps its frames with status
-    "interrupted", and :class:`RunInterrupted` is raised.
+    "interrupted", and :class:`RunInterrupted` is raised.  A scene whose memory estimate
+    (``scenes.size``) exceeds ``max_memory`` [bytes] (default 80 % of the machine's) is
+    refused before anything is allocated.
     """
     with _stop_on_signals() as stop:
-        return _run(scene, out, progress, keep_frames, log, overwrite, stop)
+        return _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory)
 
 
-def _run(scene, out, progress, keep_frames, log, overwrite, stop) -> RunResult:
+def _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory) -> RunResult:
     from quanta_jax.scenes.cases import resolve_scene
 
     t0 = time.perf_counter()
     if not isinstance(scene, Simulation):
         scene = scene if isinstance(scene, Scene) else resolve_scene(scene)
-        validate(scene)  # a bad scene fails before the output is touched
+        validate(scene, max_memory)  # a bad scene fails before the output is touched
     claim = claim_output(out, overwrite) if out is not None else None
     if claim is not None and claim.moved is not None and log:
         log(f"  the earlier {out} was moved to {claim.moved} (overwrite=True replaces it)")
+    if log and not isinstance(scene, Simulation):
+        size = scene_size(scene)
+        log(f"{scene.name}: about {size['particles'] + size['discs']:,} particles and discs, "
+            f"about {size['bytes'] / 2**30:.2g} GiB of memory; setting up and compiling")
     try:
-        sim = scene if isinstance(scene, Simulation) else prepare(scene)
+        sim = scene if isinstance(scene, Simulation) else prepare(scene, max_memory)
         stop.check()
     except BaseException:
         if claim is not None:
@@ -270,7 +283,8 @@ def _run(scene, out, progress, keep_frames, log, overwrite, stop) -> RunResult:
                  if sim.family == "coupled" else "")
         log(f"{scene.name}: {sim.state.n} particles{discs}, dt = {sim.dt:.4g} s "
             f"(limits: {limits}), "
-            f"{sim.n_steps} steps in {sim.n_chunks} chunks of {sim.chunk_steps}, {num.precision}")
+            f"{sim.n_steps} steps in {sim.n_chunks} chunks of "
+            f"{'up to ' if sim.chunk_counts else ''}{sim.chunk_steps}, {num.precision}")
     writer = RunWriter(claim, scene, sim.params, sim.state) if claim is not None else None
     frames = []
     state, nbrs, params = sim.state, sim.nbrs, sim.params
@@ -290,7 +304,8 @@ def _run(scene, out, progress, keep_frames, log, overwrite, stop) -> RunResult:
         for c in range(1, sim.n_chunks + 1):
             stop.check()
             tc = time.perf_counter()
-            new_state, new_nbrs = chunk(state, nbrs, params)
+            steps = None if sim.chunk_counts is None else jnp.int32(sim.chunk_counts[c - 1])
+            new_state, new_nbrs = chunk(state, nbrs, params, steps)
             redone = 0
             while _overflowed(new_nbrs):
                 reallocations += 1
@@ -329,13 +344,13 @@ def _run(scene, out, progress, keep_frames, log, overwrite, stop) -> RunResult:
                           "(typically fluid piling up against a body or wall that gives it "
                           "no kernel support, or a time step too large for the impact "
                           "speed).")
-                new_state, new_nbrs = chunk(state, nbrs, params)
+                new_state, new_nbrs = chunk(state, nbrs, params, steps)
             if c == 1:
                 compile_time = time.perf_counter() - tc
             if not bool(healthy(new_state)):
                 _unstable(sim, writer, out, state, nbrs, c, new_state, always=True)
             state, nbrs = new_state, new_nbrs
-            bar.update(sim.chunk_steps, float(state.t))
+            bar.update(sim.steps_in_chunk(c), float(state.t))
             settled = _settled(sim, budget, state, nbrs)
             if c in sim.frame_chunks or settled:
                 fr = _frame(fields, sim, state, nbrs)

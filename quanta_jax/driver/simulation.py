@@ -59,6 +59,7 @@ class Simulation:
     n_chunks: int
     frame_chunks: dict  # chunk index (1-based, after which a frame is written) -> time
     limits: dict
+    chunk_counts: tuple = None  # steps each chunk takes (None: all take chunk_steps)
     family: str = "fluid"
     frame_fields: object = None
     health: object = None
@@ -72,7 +73,13 @@ class Simulation:
 
     @property
     def n_steps(self) -> int:
+        if self.chunk_counts is not None:
+            return sum(self.chunk_counts)
         return self.chunk_steps * self.n_chunks
+
+    def steps_in_chunk(self, c: int) -> int:
+        """The steps chunk ``c`` (1-based) takes."""
+        return self.chunk_steps if self.chunk_counts is None else self.chunk_counts[c - 1]
 
 
 def scene_params(scene: Scene, dtype) -> Params:
@@ -196,24 +203,55 @@ def output_times(scene: Scene) -> list:
     return ts
 
 
-def schedule(times: list, dt_max: float, max_chunk: int):
-    """Choose dt <= dt_max and a chunk length so that every output time ends a chunk.
+@dataclasses.dataclass(frozen=True)
+class Schedule:
+    """How a run covers its output times: ``dt`` [s]; the scan length ``chunk_steps``;
+    ``counts``: the steps each chunk takes (``None``: all take ``chunk_steps``);
+    ``frames``: chunk index (1-based, after which a frame is written) -> output time [s]."""
 
-    The chunk quantum is the greatest common divisor of the output times (to 1e-5 of the
-    last time), so all chunks have one length and the scan compiles once.
-    Returns ``(dt, chunk_steps, n_chunks, {chunk index: time})``.
+    dt: float
+    chunk_steps: int
+    n_chunks: int
+    frames: dict
+    counts: tuple = None
+
+
+def schedule(times: list, dt_max: float, max_chunk: int) -> Schedule:
+    """Choose dt <= dt_max and chunks so that every output time ends a chunk.
+
+    Exact times first: dt divides the greatest common divisor q of the output times (to
+    1e-5 of the last time), so every frame lands on its time.  Where that would cut dt below
+    ``0.9 dt_max`` (an end time that is not a multiple of ``output_every``, irregular
+    ``output_times``), dt stays at ``dt_max`` instead and each frame is the state at the
+    step nearest its time (within dt / 2, the first step at the earliest; the frame's ``t``
+    is the state's time): output times never shrink the step, unless the whole run is
+    shorter than one.  Each stretch between frames is cut into near-equal chunks
+    of at most ``max_chunk`` steps, so frames close in time do not make every chunk short;
+    where all chunks come out equal they share one scan length.
     """
     t_ref = times[-1]
     fr = [Fraction(t / t_ref).limit_denominator(100000) for t in times]
     den = math.lcm(*[f.denominator for f in fr])
-    q = Fraction(math.gcd(*[int(f * den) for f in fr]), den) * t_ref
-    q = float(q)
+    q = float(Fraction(math.gcd(*[int(f * den) for f in fr]), den) * t_ref)
     steps_q = max(1, math.ceil(q / dt_max * (1 - 1e-12)))
+    # steps per quantum: a multiple of its chunks, which stay within max_chunk
     n_sub = max(1, math.ceil(steps_q / max_chunk))
-    chunk = math.ceil(steps_q / n_sub)
-    dt = q / (chunk * n_sub)
-    frames = {int(round(t / q)) * n_sub: t for t in times}
-    return dt, chunk, max(frames), frames
+    steps_q = math.ceil(steps_q / n_sub) * n_sub
+    if q / steps_q >= 0.9 * dt_max or t_ref < dt_max:  # (a run shorter than one step)
+        dt, ends = q / steps_q, [int(round(t / q)) * steps_q for t in times]
+    else:  # output times closer than a step share one frame
+        dt, ends = dt_max, [max(1, round(t / dt_max)) for t in times]
+    counts, frames, done = [], {}, 0
+    for end, t in zip(ends, times):
+        if end > done:
+            pieces = math.ceil((end - done) / max_chunk)
+            counts += [(end - done) // pieces + (i < (end - done) % pieces)
+                       for i in range(pieces)]
+            done = end
+        frames[len(counts)] = t
+    length = max(counts)
+    uniform = all(n == length for n in counts)
+    return Schedule(dt, length, len(counts), frames, None if uniform else tuple(counts))
 
 
 def scene_domain(scene: Scene) -> Domain:
@@ -244,9 +282,10 @@ def step_model(scene: Scene, dt: float, wall_reactions: bool = False,
                      h_over_dx=num.h_over_dx, walls_weigh_density=has_gas(scene))
 
 
-def prepare(scene: Scene) -> Simulation:
-    """Validate ``scene`` and build its initial state, parameters, step and schedule."""
-    validate(scene)
+def prepare(scene: Scene, max_memory: float | None = None) -> Simulation:
+    """Validate ``scene`` (``max_memory`` [bytes]: the limit of its memory estimate, default
+    80 % of the machine's) and build its initial state, parameters, step and schedule."""
+    validate(scene, max_memory)
     if scene.has_discs and not scene.has_fluid:
         from quanta_jax.driver.disc_simulation import prepare_discs
 
@@ -261,7 +300,8 @@ def prepare(scene: Scene) -> Simulation:
     params = scene_params(scene, dtype)
     limits = scene_time_step_limits(scene)
     dt_max = num.dt if num.dt is not None else min(limits.values())
-    dt, chunk, n_chunks, frames = schedule(output_times(scene), dt_max, num.max_chunk_steps)
+    plan = schedule(output_times(scene), dt_max, num.max_chunk_steps)
+    dt = plan.dt
     model = step_model(scene, dt, kind=state.kind)
     domain, nfns, h = model.domain, model.neighbours, model.h
     init, step = build_step(model)
@@ -282,8 +322,9 @@ def prepare(scene: Scene) -> Simulation:
                dt, h, cutoff(scene) / model.kernel.support)
 
     return Simulation(scene=scene, model=model, state=state, params=params, nbrs=nbrs,
-                      init=init, step=step, dt=dt, chunk_steps=chunk, n_chunks=n_chunks,
-                      frame_chunks=frames, limits=limits, family="fluid",
+                      init=init, step=step, dt=dt, chunk_steps=plan.chunk_steps,
+                      n_chunks=plan.n_chunks, frame_chunks=plan.frames,
+                      chunk_counts=plan.counts, limits=limits, family="fluid",
                       frame_fields=frame_fields,
                       health=lambda s: fluid_health(s, rest, domain, gas),
                       max_variation=num.max_density_variation)

@@ -344,7 +344,16 @@ class Scene:
 
     @classmethod
     def from_dict(cls, data: dict) -> "Scene":
-        return _build(cls, data, "")
+        """Build a scene from plain data; raises :class:`SceneFormatError` (unknown or
+        missing key) or ``SceneError`` (a value of the wrong type or shape)."""
+        from quanta_jax.scenes.field_types import field_type_problems
+        from quanta_jax.scenes.validate import SceneError
+
+        scene = _build(cls, data, "")
+        problems = field_type_problems(scene)
+        if problems:
+            raise SceneError(data.get("name", "?"), problems)
+        return scene
 
     @classmethod
     def from_toml(cls, text: str) -> "Scene":

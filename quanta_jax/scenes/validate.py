@@ -19,8 +19,10 @@ from quanta_jax.scenes.derived import (
     wall_layers_needed,
 )
 from quanta_jax.scenes.field_checks import _did_you_mean, _is_box, _is_pair
+from quanta_jax.scenes.field_types import field_type_problems
 from quanta_jax.scenes.geometry import SIDES
 from quanta_jax.scenes.model import Scene
+from quanta_jax.scenes.size import size_problems
 from quanta_jax.scenes.validate_solid import validate_solid
 
 
@@ -40,9 +42,16 @@ def _multiple(length, dx):
     return abs(n - round(n)) < 1e-6 * max(1.0, n)
 
 
-def validate(scene: Scene) -> None:
-    """Raise :class:`SceneError` listing every problem with ``scene``; return None if valid."""
-    P = []
+def validate(scene: Scene, max_memory: float | None = None) -> None:
+    """Raise :class:`SceneError` listing every problem with ``scene``; return None if valid.
+    A scene whose memory estimate exceeds ``max_memory`` [bytes] (default: 80 % of this
+    machine's memory; ``scenes.size``) is refused before any particle is placed."""
+    P = field_type_problems(scene)
+    if P:  # the rules below compare and compute with the fields' values
+        raise SceneError(scene.name, P)
+    P = size_problems(scene, max_memory)
+    if P:
+        raise SceneError(scene.name, P)
     add = lambda field, msg: P.append((field, msg))  # noqa: E731
     _validate_run_control(scene.numerics, add)
     if scene.has_discs and scene.has_fluid:
@@ -481,3 +490,43 @@ def _validate_coupled(scene: Scene, add, P) -> None:
     _validate_fluid(fluid_part(scene), add, P,
                     dummy_walls="dummy_particle_coupling" in chosen, discs=True)
     validate_solid(solid_part(scene), add, coupled=True)
+    if not P:
+        _validate_discs_in_fluid(scene, add)
+
+
+def _validate_discs_in_fluid(scene: Scene, add) -> None:
+    """No disc may cut into a wall group, and the discs must leave each fluid group some
+    particles (they displace the fluid lattice points inside them and within the clearance
+    of their surface: ``scenes.coupled.displaced_fluid``)."""
+    from scipy.spatial import cKDTree
+
+    from quanta_jax.scenes.coupled import (
+        displaced_fluid,
+        fluid_clearance,
+        fluid_part,
+        solid_part,
+    )
+    from quanta_jax.scenes.discs import scene_discs
+
+    discs = scene_discs(solid_part(scene))
+    centres, radii = discs["positions"], discs["radii"]
+    fs = fluid_part(scene)
+    for i, g in enumerate(scene.groups):
+        f = f"groups[{i}] ({g.name})"
+        pts = group_positions(fs, g)
+        if g.kind == "fluid":
+            gone = displaced_fluid(pts, centres, radii, scene.numerics.dx, fluid_clearance(scene))
+            if len(pts) and gone.all():
+                add(f, f"the discs displace all {len(pts)} of its particles (each takes the "
+                    "lattice points inside it and near its surface): make the group larger "
+                    "or the discs smaller, or move them apart.")
+            continue
+        dist, k = cKDTree(centres).query(pts)
+        cut = dist < radii[k] * (1 - 1e-9)
+        if cut.any():
+            d = int(np.bincount(k[cut]).argmax())
+            gd = int(discs["group"][d])
+            add(f"discs[{gd}] ({scene.discs[gd].name})", f"disc {d} at ({centres[d][0]:.4g}, "
+                f"{centres[d][1]:.4g}), radius {radii[d]:.4g} m, cuts into the wall group {f}: "
+                f"{int(cut.sum())} wall particles lie inside the discs; move the discs "
+                "into the fluid, clear of the walls.")
