@@ -50,7 +50,11 @@ def _info(args):
     print(f"{d.path}: scene '{sc.name}', status {d.status}")
     if d.message:
         print(f"  message: {d.message}")
-    print(f"  particles {d.r.shape[1]}, frames {len(d.t)}, t = {d.t[0]:.4g} .. {d.t[-1]:.4g} s")
+    if len(d.t):
+        print(f"  particles {d.r.shape[1]}, frames {len(d.t)}, t = {d.t[0]:.4g} .. "
+              f"{d.t[-1]:.4g} s")
+    else:
+        print("  no frames")
     print(f"  effects: {', '.join(sc.effects)}; kernel {sc.numerics.kernel}, "
           f"dx {sc.numerics.dx:g} m, {sc.numerics.precision}")
     for k, v in d.log.items():

@@ -6,7 +6,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -65,21 +64,34 @@ def test_an_earlier_run_is_moved_aside_with_its_index(tmp_path):
     claim.release()
 
 
-@pytest.mark.parametrize("signum, code", [
-    (signal.SIGTERM, 143), pytest.param(signal.SIGINT, 130, marks=pytest.mark.slow)])
-def test_a_signal_ends_the_run_cleanly_with_its_frames_on_disk(tmp_path, signum, code):
+def _signalled_run(tmp_path, signum, wait_for):
+    """``quanta run`` in a subprocess, sent ``signum`` once its output shows ``wait_for``;
+    returns (return code, stderr, the run file read back)."""
     out = tmp_path / "stopped.h5"
     proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "quanta_jax.cli",
                              "run", "poiseuille", "--t-end", "1000", "--out", str(out),
                              "--no-progress"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=os.environ | {"PYTHONUNBUFFERED": "1"})
-    assert "particles" in proc.stdout.readline()  # set up: the loop is compiling or running
-    time.sleep(1.0)
+    while wait_for not in (line := proc.stdout.readline()):
+        assert line, proc.communicate(timeout=60)[1]
     proc.send_signal(signum)
     _, err = proc.communicate(timeout=300)
-    assert proc.returncode == code, err
+    return proc.returncode, err, q.load(out)
+
+
+@pytest.mark.parametrize("signum, code", [
+    (signal.SIGTERM, 143), pytest.param(signal.SIGINT, 130, marks=pytest.mark.slow)])
+def test_a_signal_ends_the_run_cleanly_with_its_frames_on_disk(tmp_path, signum, code):
+    rc, err, d = _signalled_run(tmp_path, signum, "steps in")  # set up: compiling or running
+    assert rc == code, err
     assert "Traceback" not in err and "keeps the frames written so far" in err
-    d = q.load(out)
     assert d.status == "interrupted" and signal.Signals(signum).name in d.message
     assert len(d.t) >= 1 and d.log["steps"] >= 0
+
+
+def test_a_signal_during_set_up_leaves_a_valid_file_that_says_so(tmp_path):
+    rc, err, d = _signalled_run(tmp_path, signal.SIGTERM, "setting up and compiling")
+    assert rc == 143 and "Traceback" not in err, err
+    assert d.status == "interrupted" and "before the first frame" in d.message
+    assert len(d.t) == 0 and d.scene.name == "poiseuille"

@@ -1,6 +1,8 @@
 """Run loop output (HDF5 + XDMF), reader, CLI commands, float64 switch, instability stop."""
 import subprocess
 import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -9,6 +11,21 @@ import pytest
 import quanta_jax as q
 from quanta_jax.driver.guards import InstabilityError
 from tests.conftest import small_tank
+
+
+def assert_xdmf_matches_h5(xdmf_path, h5_path) -> list:
+    """Every data item the XDMF index names exists in the run file with the declared
+    dimensions; returns the names of the point sets of the last time."""
+    root = ET.parse(xdmf_path).getroot()
+    with h5py.File(h5_path, "r") as f:
+        for item in root.iter("DataItem"):
+            file, dataset = item.text.split(":")
+            assert file == Path(h5_path).name
+            dims = tuple(int(d) for d in item.get("Dimensions").split())
+            assert f[dataset].shape == dims, (dataset, f[dataset].shape, dims)
+    times = root.find("Domain/Grid")
+    last = list(times)[-1]
+    return [g.get("Name") for g in last.iter("Grid") if g.get("GridType") == "Uniform"]
 
 
 def test_run_writes_hdf5_frames_and_reader_returns_numpy(tmp_path):
@@ -22,6 +39,7 @@ def test_run_writes_hdf5_frames_and_reader_returns_numpy(tmp_path):
     assert d.scene == small_tank()
     assert d.log["steps"] == res.simulation.n_steps and "wall_time_s" in d.log
     assert (tmp_path / "tank.xdmf").read_text().count("<Grid Name=\"frame_") == 3
+    assert assert_xdmf_matches_h5(tmp_path / "tank.xdmf", out) == ["frame_000002"]
     # pressure at the bottom of the tank is close to hydrostatic early on
     assert np.all(np.isfinite(d.p))
 
@@ -161,3 +179,16 @@ def test_clumped_particles_are_named_as_the_cause():
         q.run(sim, progress=False, log=None)
     msg = str(err.value)
     assert "clumped onto one point" in msg and ("#5 and #6" in msg or "#6 and #5" in msg)
+
+
+def test_coupled_run_file_indexes_the_particles_and_the_discs_for_paraview(tmp_path):
+    from quanta_jax.scenes.cases import load_case
+
+    out = tmp_path / "float.h5"
+    scene = load_case("floating_cylinder").with_numerics(t_end=0.04, output_every=0.04)
+    res = q.run(scene, out=out, progress=False, log=None)
+    assert assert_xdmf_matches_h5(out.with_suffix(".xdmf"), out) == ["particles", "discs"]
+    index = out.with_suffix(".xdmf").read_text()
+    assert index.count('CollectionType="Spatial"') == 2  # t = 0 and 0.04 s
+    assert 'NumberOfElements="1"' in index and "/frames/000001/disc_r<" in index
+    assert f'NumberOfElements="{res.simulation.state.n}"' in index

@@ -26,7 +26,7 @@ from quanta_jax.core.neighbours import cell_list_overflowed, pair_buffer_overflo
 from quanta_jax.driver.guards import InstabilityError, diagnose, is_healthy
 from quanta_jax.driver.progress import Progress
 from quanta_jax.driver.simulation import Simulation, prepare
-from quanta_jax.io.hdf5 import RunWriter, claim_output
+from quanta_jax.io.hdf5 import RunWriter, claim_output, write_unstarted
 from quanta_jax.scenes.model import Scene
 from quanta_jax.scenes.size import scene_size
 from quanta_jax.scenes.validate import validate
@@ -271,6 +271,12 @@ def _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory) ->
     try:
         sim = scene if isinstance(scene, Simulation) else prepare(scene, max_memory)
         stop.check()
+    except KeyboardInterrupt as err:  # the file says so, and why it has no frames
+        if claim is not None:
+            write_unstarted(claim, getattr(scene, "scene", scene), "interrupted",
+                            f"interrupted during set-up and "
+                            f"compile, before the first frame ({err or 'SIGINT'})")
+        raise
     except BaseException:
         if claim is not None:
             claim.release(remove_if_empty=True)

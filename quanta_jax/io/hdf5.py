@@ -108,6 +108,22 @@ def claim_output(path, overwrite: bool = False) -> OutputClaim:
     return claim
 
 
+def write_unstarted(claim: OutputClaim, scene, status: str, message: str) -> None:
+    """A valid run file for a run that ended before its first frame (interrupted during
+    set-up or compile): the scene, ``status`` and ``message``, no frames; releases
+    ``claim``."""
+    from quanta_jax import __version__
+
+    with h5py.File(claim.path, "w", locking=False) as f:
+        f.attrs["quanta_jax_version"] = __version__
+        f.attrs["scene_name"] = scene.name
+        f.attrs["status"] = status
+        f.attrs["message"] = message
+        f.create_group("scene").attrs["toml"] = scene.to_toml()
+        f.create_group("frames")
+    claim.release()
+
+
 class RunWriter:
     """Writes one run into the file of ``claim`` (:func:`claim_output`; a path is claimed
     here, overwriting), which it releases when the run finishes."""
@@ -147,6 +163,7 @@ class RunWriter:
         self.f.create_group("frames")
         self.frames = []
         self.n = state.n
+        self.n_discs = discs.n if prefix else None
         self.prec = 8 if _np(state.r).dtype == np.float64 else 4
         self.f.flush()
 
@@ -163,12 +180,21 @@ class RunWriter:
                 g.create_dataset(name, data=val)
         self.frames.append((i, t))
         self.f.flush()
-        write_xdmf(self.path, self.frames, self.n, self.prec, self.node_fields(g))
+        write_xdmf(self.path, self.frames, self.n, self.prec, self.node_fields(g),
+                   self.disc_fields(g))
 
     def node_fields(self, g) -> dict:
         """Per-particle datasets of a frame (first axis N): name -> trailing shape."""
         return {k: g[k].shape[1:] for k in g if k != "r" and g[k].shape[:1] == (self.n,)
                 and not k.startswith(("bond_", "contact_", "wall_", "disc_", "body_"))}
+
+    def disc_fields(self, g):
+        """A coupled run's disc datasets of a frame, ``(discs, {name: trailing shape})``
+        (None in other runs)."""
+        if self.n_discs is None or "disc_r" not in g:
+            return None
+        return self.n_discs, {k: g[k].shape[1:] for k in g if k.startswith("disc_")
+                              and k != "disc_r" and g[k].shape[:1] == (self.n_discs,)}
 
     def write_last_good(self, state):
         """Every array of the state pytree, so a run can be inspected or restarted."""
@@ -210,7 +236,7 @@ class RunData:
     p: Optional[np.ndarray]
     fields: dict  # every frame dataset of equal shape across frames, stacked (F, ...)
     attrs: dict  # per-frame scalar attributes, stacked (F,)
-    kind: np.ndarray  # (N,)
+    kind: Optional[np.ndarray]  # (N,); None where the run ended before its first frame
     material: np.ndarray
     mass: np.ndarray
     radius: Optional[np.ndarray]  # discs
@@ -236,6 +262,10 @@ def _datasets(group) -> dict:
     group.visititems(lambda name, obj: out.__setitem__(name, obj[()])
                      if isinstance(obj, h5py.Dataset) else None)
     return out
+
+
+def _dataset(f, name):
+    return f[name][()] if name in f else None
 
 
 def load(path) -> RunData:
@@ -266,9 +296,9 @@ def load(path) -> RunData:
             t=np.array([g.attrs["t"] for g in fr]), step=np.array([g.attrs["step"] for g in fr]),
             r=fields.get("r"), v=fields.get("v"), rho=fields.get("rho"), p=fields.get("p"),
             fields=fields, attrs=attrs,
-            kind=f["particles/kind"][()], material=f["particles/material"][()],
-            mass=f["particles/mass"][()],
+            kind=_dataset(f, "particles/kind"), material=_dataset(f, "particles/material"),
+            mass=_dataset(f, "particles/mass"),
             radius=f["particles/radius"][()] if "particles/radius" in f else None,
             disc_radius=(f["particles/disc_radius"][()] if "particles/disc_radius" in f
                          else None),
-            params=_datasets(f["params"]), log=log, last_good=lg)
+            params=_datasets(f["params"]) if "params" in f else {}, log=log, last_good=lg)

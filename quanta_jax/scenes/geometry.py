@@ -22,14 +22,29 @@ def lattice_box(lo, hi, dx) -> np.ndarray:
 
 def wall_frame(lo, hi, dx, layers: int, sides) -> np.ndarray:
     """``layers`` rows of cell centres outside [lo, hi] on the given sides, with corners
-    where two listed sides meet."""
+    where two listed sides meet: the lattice of the box grown by the layers, without the
+    cells inside [lo, hi] (in lattice order, x fastest), built row by row so that memory
+    follows the frame, not the box."""
     ext = layers * dx
     elo = (lo[0] - ext * ("left" in sides), lo[1] - ext * ("bottom" in sides))
     ehi = (hi[0] + ext * ("right" in sides), hi[1] + ext * ("top" in sides))
-    pts = lattice_box(elo, ehi, dx)
-    inside = ((pts[:, 0] > lo[0]) & (pts[:, 0] < hi[0])
-              & (pts[:, 1] > lo[1]) & (pts[:, 1] < hi[1]))
-    return pts[~inside]
+    nx, ny = cells(elo[0], ehi[0], dx), cells(elo[1], ehi[1], dx)
+    x = elo[0] + (np.arange(nx) + 0.5) * dx
+    edge_x = x[(x <= lo[0]) | (x >= hi[0])]
+    first = np.arange(min(ny, layers + 1), dtype=float)  # row counts can exceed int64
+    below = int(np.sum(elo[1] + (first + 0.5) * dx <= lo[1]))
+    above = min(int(np.sum(elo[1] + (ny - 0.5 - first) * dx >= hi[1])), ny - below)
+    inner = ny - below - above
+
+    def rows(start, count, xs):
+        X, Y = np.meshgrid(xs, elo[1] + (float(start) + np.arange(count) + 0.5) * dx)
+        return np.stack([X.ravel(), Y.ravel()], axis=1)
+
+    parts = [rows(0, below, x)]
+    if len(edge_x) and inner > 0:
+        parts.append(rows(below, inner, edge_x))
+    parts.append(rows(ny - above, above, x))
+    return np.concatenate(parts)
 
 
 def square_packing(lo, hi, radius: float) -> np.ndarray:

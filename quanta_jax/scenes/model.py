@@ -388,7 +388,8 @@ def _tuplify(x):
 
 def _build(cls, data, where):
     if not isinstance(data, dict):
-        raise SceneFormatError(f"{where or 'scene'} must be a table, got {type(data).__name__}")
+        raise SceneFormatError(f"{where or 'scene'}: must be a table, got "
+                               f"{type(data).__name__}.")
     fields = {f.name: f for f in dataclasses.fields(cls)}
     unknown = [k for k in data if k not in fields]
     if unknown:
@@ -411,7 +412,7 @@ def _build(cls, data, where):
             kw[k] = _build(_NESTED[k], v, path)
         elif cls is Scene and k in _LISTS:
             if not isinstance(v, list):
-                raise SceneFormatError(f"{path} must be an array of tables ([[{k}]]).")
+                raise SceneFormatError(f"{path}: must be an array of tables ([[{k}]]).")
             kw[k] = tuple(_build(_LISTS[k], item, f"{path}[{i}]") for i, item in enumerate(v))
         else:
             kw[k] = _tuplify(v)

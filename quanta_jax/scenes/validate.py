@@ -37,6 +37,10 @@ class SceneError(ValueError):
         super().__init__("\n".join(lines))
 
 
+MAX_SKIN = 2.0  # neighbour skin [h]
+MAX_CAPACITY_MULTIPLIER = 10.0
+
+
 def _multiple(length, dx):
     n = length / dx
     return abs(n - round(n)) < 1e-6 * max(1.0, n)
@@ -78,6 +82,13 @@ def _validate_run_control(num, add) -> None:
                 f" got {ts}.")
     if num.precision not in PRECISIONS:
         add("numerics.precision", f"must be one of {PRECISIONS}, got {num.precision!r}.")
+    if not 1.0 <= num.capacity_multiplier <= MAX_CAPACITY_MULTIPLIER:
+        add("numerics.capacity_multiplier", f"must lie in [1, {MAX_CAPACITY_MULTIPLIER}] "
+            f"(spare room in the pair buffer; 1.25 is usual, and an overflow reallocates), "
+            f"got {num.capacity_multiplier}.")
+    if not num.max_chunk_steps >= 1:
+        add("numerics.max_chunk_steps", f"must be >= 1 (steps per compiled chunk), got "
+            f"{num.max_chunk_steps}.")
 
 
 def _validate_sph_options(scene: Scene, add) -> None:
@@ -206,10 +217,9 @@ def _validate_fluid(scene: Scene, add, P, dummy_walls: bool = False,
             "the cubic spline.")
     if not (0 < num.cfl <= 1.0):
         add("numerics.cfl", f"= {num.cfl} must lie in (0, 1]; 0.25 is the usual acoustic limit.")
-    if num.skin < 0:
-        add("numerics.skin", f"neighbour skin must be >= 0 (in units of h), got {num.skin}.")
-    if num.capacity_multiplier < 1.0:
-        add("numerics.capacity_multiplier", f"must be >= 1, got {num.capacity_multiplier}.")
+    if not 0 <= num.skin <= MAX_SKIN:
+        add("numerics.skin", f"neighbour skin must lie in [0, {MAX_SKIN}] (in units of h; "
+            f"0.3 is usual), got {num.skin}: a wider skin lists pairs that never interact.")
     if num.neighbour_search not in SEARCHES:
         add("numerics.neighbour_search", f"unknown search {num.neighbour_search!r}: use "
             f"{' or '.join(map(repr, SEARCHES))}.")

@@ -23,6 +23,7 @@ from quanta_jax.scenes.field_checks import _did_you_mean, _is_box, _is_pair
 from quanta_jax.scenes.model import Scene
 
 MAX_DISCS = 46340  # contact keys i * N + j must fit in int32
+MAX_CONTACT_SKIN = 5.0
 MAX_PRESCRIBED_STEP = 0.02  # radii a prescribed disc (platen) may move per step
 
 
@@ -296,6 +297,12 @@ def _breakage(scene: Scene, add) -> None:
 def validate_solid(scene: Scene, add, coupled: bool = False) -> None:
     """Add every problem of a disc scene to ``add(field, message)``.  ``coupled``: the
     scene's solid half, whose time step the fluid sets when the discs have no stiffness."""
+    found = []
+
+    def add(field, msg, _add=add):  # counts what this scene adds
+        found.append(field)
+        _add(field, msg)
+
     num = scene.numerics
     solid_names = _solid_materials(scene, add)
     _effects(scene, add)
@@ -307,8 +314,10 @@ def validate_solid(scene: Scene, add, coupled: bool = False) -> None:
         add("numerics.dt_safety", f"must lie in (0, 1], got {num.dt_safety}.")
     if num.stop_kinetic_ratio is not None and not num.stop_kinetic_ratio > 0:
         add("numerics.stop_kinetic_ratio", f"must be > 0, got {num.stop_kinetic_ratio}.")
-    if not num.contact_skin >= 0:
-        add("numerics.contact_skin", f"must be >= 0 (in mean radii), got {num.contact_skin}.")
+    if not 0 <= num.contact_skin <= MAX_CONTACT_SKIN:
+        add("numerics.contact_skin", f"must lie in [0, {MAX_CONTACT_SKIN}] (in mean radii; "
+            f"0.5 is usual), got {num.contact_skin}: a wider skin lists pairs that never "
+            "touch.")
     gnames = [g.name for g in scene.discs]
     if scene.bonding.groups is not None:
         for g in scene.bonding.groups:
@@ -356,6 +365,8 @@ def validate_solid(scene: Scene, add, coupled: bool = False) -> None:
     if "linear_contact" in scene.effects and not any(m.contact_modulus > 0 for m in used):
         add("effects", "lists 'linear_contact' but every solid has contact_modulus = 0: set "
             "solids[].contact_modulus (E_c).")
+    if found:  # bonds and time steps compute with the fields named above
+        return
     bonds = scene_bonds(scene, discs)
     if any(e in scene.effects for e in BOND_EFFECTS) and len(bonds) == 0:
         add("bonding", "a bond effect is listed but no two discs touch within bonding.gap: "
