@@ -16,17 +16,26 @@ def _run(args):
         scene = scene.with_numerics(precision=args.precision)
     if args.t_end is not None:  # --t-end 0 is refused by the validator, not ignored
         scene = scene.with_numerics(t_end=args.t_end)
-    out = Path(args.out) if args.out else Path("out") / f"{scene.name}.h5"
+    if args.resume and args.out and Path(args.out) != Path(args.resume):
+        print(f"error: --resume {args.resume} continues that file: drop --out {args.out}",
+              file=sys.stderr)
+        return 2
+    out = Path(args.resume or args.out or Path("out") / f"{scene.name}.h5")
+    again = " ".join(["quanta run", args.scene]
+                     + ([f"--precision {args.precision}"] if args.precision else [])
+                     + ([f"--t-end {args.t_end:g}"] if args.t_end is not None else [])
+                     + [f"--resume {out}"])
     try:
         run(scene, out=out, progress=not args.no_progress, keep_frames=False,
-            overwrite=args.overwrite,
+            overwrite=args.overwrite, resume=bool(args.resume),
             max_memory=None if args.max_memory is None else args.max_memory * 2**30)
     except InstabilityError as err:
         print(f"error: {err}", file=sys.stderr)
         return 3
     except KeyboardInterrupt as err:  # the run loop has closed the file
         where = f"{out} keeps the frames written so far" if out.exists() else "no frame written"
-        print(f"interrupted ({err or 'SIGINT'}): {where}", file=sys.stderr)
+        print(f"interrupted ({err or 'SIGINT'}): {where}; continue it with: {again}",
+              file=sys.stderr)
         return err.exit_code if isinstance(err, RunInterrupted) else 130
     print(f"wrote {out} and {out.with_suffix('.xdmf')} (open the .xdmf in ParaView)")
     return 0
@@ -125,6 +134,9 @@ def main(argv=None) -> int:
     r.add_argument("--precision", choices=["float32", "float64"], help="override precision")
     r.add_argument("--t-end", type=float, help="override the end time [s]")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument("--resume", metavar="RUN.h5",
+                   help="continue the stopped run in this file from its last checkpoint "
+                   "(give the scene and options it was started with)")
     r.add_argument("--max-memory", type=float, metavar="GIB",
                    help="refuse a scene whose memory estimate exceeds this many GiB "
                    "(default 80 %% of this machine's memory)")

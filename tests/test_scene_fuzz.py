@@ -17,7 +17,7 @@ from quanta_jax.scenes.cases import case_names, load_case
 from quanta_jax.scenes.model import Scene, SceneFormatError
 from quanta_jax.scenes.validate import SceneError, validate
 
-FUZZ_VALIDATE, FUZZ_RUN = 400, 4
+FUZZ_VALIDATE, FUZZ_RUN = 1000, 3
 CASES = {name: load_case(name).to_dict() for name in case_names()}
 # the cheapest scenes to prepare and run (the others cost 10-40 s of compiling each)
 RUNNABLE = ["two_disc_impact", "poiseuille", "sod_shock_tube"]

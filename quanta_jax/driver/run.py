@@ -26,7 +26,8 @@ from quanta_jax.core.neighbours import cell_list_overflowed, pair_buffer_overflo
 from quanta_jax.driver.guards import InstabilityError, diagnose, is_healthy
 from quanta_jax.driver.progress import Progress
 from quanta_jax.driver.simulation import Simulation, prepare
-from quanta_jax.io.hdf5 import RunWriter, claim_output, write_unstarted
+from quanta_jax.io.checkpoint import restore
+from quanta_jax.io.hdf5 import OutputError, RunWriter, claim_output, write_unstarted
 from quanta_jax.scenes.model import Scene
 from quanta_jax.scenes.size import scene_size
 from quanta_jax.scenes.validate import validate
@@ -235,7 +236,8 @@ def _stop_on_signals():
 
 
 def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
-        log=print, overwrite: bool = False, max_memory: Optional[float] = None) -> RunResult:
+        log=print, overwrite: bool = False, max_memory: Optional[float] = None,
+        resume: bool = False) -> RunResult:
     """Run ``scene`` (a :class:`Scene`, TOML path, bundled case name, or an already
     prepared :class:`Simulation`) to its end time.
 
@@ -249,19 +251,66 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
     "interrupted", and :class:`RunInterrupted` is raised.  A scene whose memory estimate
     (``scenes.size``) exceeds ``max_memory`` [bytes] (default 80 % of the machine's) is
     refused before anything is allocated.
+
+    With ``resume``, ``out`` is the file of an earlier run of the same scene that stopped
+    (killed, interrupted, out of time): the run continues from its last checkpoint
+    (``io.checkpoint``, written every ``numerics.checkpoint_every`` frames and on a clean
+    stop) to the end time, appending to that file, and ends exactly as an uninterrupted run
+    would (bit for bit on the same machine and precision).  ``frames`` then holds the frames
+    of this session only.
     """
     with _stop_on_signals() as stop:
-        return _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory)
+        return _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory,
+                    resume)
 
 
-def _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory) -> RunResult:
+def _resumable(claim, scene):
+    """The checkpoint of the run file ``claim`` holds, checked against ``scene``."""
+    import h5py
+
+    from quanta_jax.io.checkpoint import read_checkpoint
+
+    path = claim.path
+    try:
+        with h5py.File(path, "r", locking=False) as f:
+            status = str(f.attrs.get("status", ""))
+            stored = Scene.from_toml(f["scene"].attrs["toml"])
+            ckpt = read_checkpoint(f) if "checkpoint" in f else None
+    except (OSError, KeyError) as err:
+        raise OutputError(f"--resume {path}: not a run file with a checkpoint ({err})") from None
+    if status in ("finished", "settled"):
+        raise OutputError(f"--resume {path}: that run {status}; nothing to resume")
+    if ckpt is None:
+        raise OutputError(f"--resume {path}: the run stopped before its first checkpoint "
+                          "(numerics.checkpoint_every frames): start it again")
+    if stored != scene:
+        a, b = stored.to_dict(), scene.to_dict()
+        diff = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
+        raise OutputError(f"--resume {path}: it holds a run of another scene ('{stored.name}'"
+                          f", differing in {', '.join(diff)}): resume with the scene file and "
+                          "options it was started with")
+    return ckpt
+
+
+def _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory,
+         resume) -> RunResult:
     from quanta_jax.scenes.cases import resolve_scene
 
     t0 = time.perf_counter()
     if not isinstance(scene, Simulation):
         scene = scene if isinstance(scene, Scene) else resolve_scene(scene)
         validate(scene, max_memory)  # a bad scene fails before the output is touched
-    claim = claim_output(out, overwrite) if out is not None else None
+    if resume and (out is None or isinstance(scene, Simulation) or not Path(out).is_file()):
+        raise OutputError(f"resume needs the run file of the stopped run and its scene; "
+                          f"got out = {out}")
+    claim = claim_output(out, overwrite or resume) if out is not None else None
+    ckpt = None
+    if resume:
+        try:
+            ckpt = _resumable(claim, scene)
+        except BaseException:
+            claim.release()
+            raise
     if claim is not None and claim.moved is not None and log:
         log(f"  the earlier {out} was moved to {claim.moved} (overwrite=True replaces it)")
     if log and not isinstance(scene, Simulation):
@@ -279,7 +328,7 @@ def _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory) ->
         raise
     except BaseException:
         if claim is not None:
-            claim.release(remove_if_empty=True)
+            claim.release(remove_if_empty=not resume)
         raise
     scene = sim.scene
     num = scene.numerics
@@ -291,23 +340,34 @@ def _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory) ->
             f"(limits: {limits}), "
             f"{sim.n_steps} steps in {sim.n_chunks} chunks of "
             f"{'up to ' if sim.chunk_counts else ''}{sim.chunk_steps}, {num.precision}")
-    writer = RunWriter(claim, scene, sim.params, sim.state) if claim is not None else None
     frames = []
     state, nbrs, params = sim.state, sim.nbrs, sim.params
     chunk = make_chunk(sim)
     healthy = jax.jit(lambda s: is_healthy(sim, s))
     fields = jax.jit(sim.frame_fields)
     budget = jax.jit(sim.budget) if sim.budget is not None else None
-    first = _frame(fields, sim, state, nbrs)
-    if keep_frames:
-        frames.append(first)
-    if writer:
-        writer.write_frame(first)
+    done = 0  # chunks finished
+    if ckpt is None:
+        writer = RunWriter(claim, scene, sim.params, sim.state) if claim is not None else None
+        first = _frame(fields, sim, state, nbrs)
+        if keep_frames:
+            frames.append(first)
+        if writer:
+            writer.write_frame(first)
+    else:
+        state, nbrs = restore(state, nbrs, ckpt)
+        done = ckpt["chunk"]
+        writer = RunWriter.reopen(claim, state, ckpt["frames"])
+        if log:
+            log(f"  resumed at t = {ckpt['t']:.6g} s (step {ckpt['step']}, chunk {done} of "
+                f"{sim.n_chunks}) from the checkpoint in {out}")
+    every = num.checkpoint_every
     reallocations, compile_time = 0, 0.0
     bar = Progress(sim.n_steps, sim.dt, enabled=progress)
+    bar.update(sum(sim.steps_in_chunk(c) for c in range(1, done + 1)), float(state.t))
     status, message = "finished", ""
     try:
-        for c in range(1, sim.n_chunks + 1):
+        for c in range(done + 1, sim.n_chunks + 1):
             stop.check()
             tc = time.perf_counter()
             steps = None if sim.chunk_counts is None else jnp.int32(sim.chunk_counts[c - 1])
@@ -351,11 +411,11 @@ def _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory) ->
                           "no kernel support, or a time step too large for the impact "
                           "speed).")
                 new_state, new_nbrs = chunk(state, nbrs, params, steps)
-            if c == 1:
+            if c == done + 1:
                 compile_time = time.perf_counter() - tc
             if not bool(healthy(new_state)):
                 _unstable(sim, writer, out, state, nbrs, c, new_state, always=True)
-            state, nbrs = new_state, new_nbrs
+            state, nbrs, done = new_state, new_nbrs, c
             bar.update(sim.steps_in_chunk(c), float(state.t))
             settled = _settled(sim, budget, state, nbrs)
             if c in sim.frame_chunks or settled:
@@ -364,6 +424,8 @@ def _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory) ->
                     frames.append(fr)
                 if writer:
                     writer.write_frame(fr)
+                    if every and (len(writer.frames) - 1) % every == 0 and not settled:
+                        writer.write_checkpoint(state, nbrs, c)
             if settled:
                 status = "settled"
                 if log:
@@ -375,6 +437,8 @@ def _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory) ->
         raise
     except KeyboardInterrupt as err:
         status, message = "interrupted", f"interrupted at t = {float(state.t):.6g} s"
+        if writer and every:  # stopped between chunks: resume from here
+            writer.write_checkpoint(state, nbrs, done)
         if isinstance(err, RunInterrupted):
             message += f" ({err})"
         raise

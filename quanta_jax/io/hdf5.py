@@ -10,6 +10,9 @@ Layout (all numpy-readable with h5py)::
                      coupled runs: the SPH particles, plus disc_kind, disc_radius, bond_*
     /frames/NNNNNN/  r, v and the family's fields (fluid: rho, p; discs: u, theta, omega,
                      force, torque, stress, bond state); attrs t, step, energy terms
+    /checkpoint/     what the run needs to continue (``io.checkpoint``): two slots, A and
+                     B, the one named by the attr ``current`` complete; written after every
+                     ``numerics.checkpoint_every`` frames
     /last_good/      the last state known to be good, written when a run goes unstable
     /log             attrs: dt, steps, wall_time_s, compile_time_s, reallocations, limits
 
@@ -32,6 +35,7 @@ import h5py
 import jax
 import numpy as np
 
+from quanta_jax.io.checkpoint import write_checkpoint
 from quanta_jax.io.xdmf import write_xdmf
 
 
@@ -166,6 +170,31 @@ class RunWriter:
         self.n_discs = discs.n if prefix else None
         self.prec = 8 if _np(state.r).dtype == np.float64 else 4
         self.f.flush()
+
+    @classmethod
+    def reopen(cls, claim, state, frames: int) -> "RunWriter":
+        """Continue the run file of ``claim`` from its checkpoint: the first ``frames``
+        frames are kept, any written after the checkpoint dropped (they are computed
+        again), and the status is "running" again."""
+        self = cls.__new__(cls)
+        self.claim, self.path = claim, claim.path
+        self.f = h5py.File(self.path, "a", locking=False)
+        for k in sorted(self.f["frames"])[frames:]:
+            del self.f["frames"][k]
+        self.frames = [(i, float(self.f["frames"][k].attrs["t"]))
+                       for i, k in enumerate(sorted(self.f["frames"]))]
+        self.f.attrs["status"] = "running"
+        self.f.attrs["message"] = ""
+        discs = state.discs if hasattr(state, "discs") else state
+        self.n = state.n
+        self.n_discs = discs.n if discs is not state else None
+        self.prec = 8 if _np(state.r).dtype == np.float64 else 4
+        self.f.flush()
+        return self
+
+    def write_checkpoint(self, state, nbrs, chunk: int):
+        """The run's state after ``chunk`` chunks (``io.checkpoint``)."""
+        write_checkpoint(self.f, state, nbrs, chunk, len(self.frames))
 
     def write_frame(self, frame: dict):
         """``frame``: t, step, and arrays; scalars become attributes."""

@@ -257,6 +257,8 @@ class Numerics:
     Discs: dt_safety multiplies the critical disc time step; contact_skin is the contact
     neighbour-list skin in units of the mean radius; stop_kinetic_ratio ends a quasi-static
     run once all loads are at full size and kinetic / strain energy falls below it.
+    checkpoint_every: the run file takes a checkpoint (``io.checkpoint``: all a run needs to
+    resume, ``quanta run --resume``) after every this many frames; 0: none.
     dx is needed only by fluid scenes.
     """
 
@@ -277,6 +279,7 @@ class Numerics:
     dt_safety: float = 0.8
     contact_skin: float = 0.5
     stop_kinetic_ratio: Optional[float] = None
+    checkpoint_every: int = 1
 
 
 @dataclasses.dataclass(frozen=True)

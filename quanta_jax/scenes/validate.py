@@ -86,6 +86,9 @@ def _validate_run_control(num, add) -> None:
         add("numerics.capacity_multiplier", f"must lie in [1, {MAX_CAPACITY_MULTIPLIER}] "
             f"(spare room in the pair buffer; 1.25 is usual, and an overflow reallocates), "
             f"got {num.capacity_multiplier}.")
+    if not num.checkpoint_every >= 0:
+        add("numerics.checkpoint_every", f"must be >= 0 (frames between checkpoints; 0: "
+            f"none), got {num.checkpoint_every}.")
     if not num.max_chunk_steps >= 1:
         add("numerics.max_chunk_steps", f"must be >= 1 (steps per compiled chunk), got "
             f"{num.max_chunk_steps}.")
