@@ -85,6 +85,15 @@ CASES = {
     "box of one corner": (_group(BASE, 0, box=((0.0, 0.0),)), "groups[0] (water).box",
                           "[[x0, y0], [x1, y1]]"),
     "effects as one string": (BASE.replace(effects="continuity"), "effects", "list of names"),
+    # bounds the fuzzer found missing (tests/test_scene_fuzz.py)
+    "an end time of 1e30 s": (BASE.with_numerics(t_end=1e30, output_every=1e29),
+                              "numerics.t_end", "steps of dt"),
+    "a frame every nanosecond": (BASE.with_numerics(output_every=1e-9),
+                                 "numerics.output_every", "write frames less often"),
+    "a pair buffer 1e30 times too big": (BASE.with_numerics(capacity_multiplier=1e30),
+                                         "numerics.capacity_multiplier", "[1, 10]"),
+    "a skin of five smoothing lengths": (BASE.with_numerics(skin=5.0), "numerics.skin",
+                                         "never interact"),
     # size (scenes.size): refused before any particle is placed
     "a trillion particles": (BASE.with_numerics(dx=1e-6), "numerics.dx", "GiB of memory"),
 }

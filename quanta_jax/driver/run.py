@@ -366,8 +366,9 @@ def _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory,
     bar = Progress(sim.n_steps, sim.dt, enabled=progress)
     bar.update(sum(sim.steps_in_chunk(c) for c in range(1, done + 1)), float(state.t))
     status, message = "finished", ""
+    start = done + 1
     try:
-        for c in range(done + 1, sim.n_chunks + 1):
+        for c in range(start, sim.n_chunks + 1):
             stop.check()
             tc = time.perf_counter()
             steps = None if sim.chunk_counts is None else jnp.int32(sim.chunk_counts[c - 1])
@@ -411,7 +412,7 @@ def _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory,
                           "no kernel support, or a time step too large for the impact "
                           "speed).")
                 new_state, new_nbrs = chunk(state, nbrs, params, steps)
-            if c == done + 1:
+            if c == start:
                 compile_time = time.perf_counter() - tc
             if not bool(healthy(new_state)):
                 _unstable(sim, writer, out, state, nbrs, c, new_state, always=True)

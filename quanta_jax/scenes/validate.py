@@ -18,7 +18,7 @@ from quanta_jax.scenes.derived import (
     scene_time_step_limits,
     wall_layers_needed,
 )
-from quanta_jax.scenes.field_checks import _did_you_mean, _is_box, _is_pair
+from quanta_jax.scenes.field_checks import _did_you_mean, _is_box, _is_pair, add_run_length
 from quanta_jax.scenes.field_types import field_type_problems
 from quanta_jax.scenes.geometry import SIDES
 from quanta_jax.scenes.model import Scene
@@ -38,6 +38,7 @@ class SceneError(ValueError):
 
 
 MAX_SKIN = 2.0  # neighbour skin [h]
+MAX_FRAMES = 1e6
 MAX_CAPACITY_MULTIPLIER = 10.0
 
 
@@ -75,6 +76,9 @@ def _validate_run_control(num, add) -> None:
         add("numerics.output_every", "give exactly one of output_every or output_times.")
     elif num.output_every is not None and not (0 < num.output_every <= num.t_end):
         add("numerics.output_every", f"= {num.output_every} must lie in (0, t_end = {num.t_end}].")
+    elif num.output_every is not None and num.t_end / num.output_every > MAX_FRAMES:
+        add("numerics.output_every", f"t_end / output_every = {num.t_end / num.output_every:.3g}"
+            f" frames, more than {MAX_FRAMES:.0e}: write frames less often.")
     elif num.output_times is not None:
         ts = list(num.output_times)
         if not ts or any(b <= a for a, b in zip(ts, ts[1:])) or ts[0] <= 0 or ts[-1] > num.t_end:
@@ -83,7 +87,7 @@ def _validate_run_control(num, add) -> None:
     if num.precision not in PRECISIONS:
         add("numerics.precision", f"must be one of {PRECISIONS}, got {num.precision!r}.")
     if not 1.0 <= num.capacity_multiplier <= MAX_CAPACITY_MULTIPLIER:
-        add("numerics.capacity_multiplier", f"must lie in [1, {MAX_CAPACITY_MULTIPLIER}] "
+        add("numerics.capacity_multiplier", f"must lie in [1, {MAX_CAPACITY_MULTIPLIER:g}] "
             f"(spare room in the pair buffer; 1.25 is usual, and an overflow reallocates), "
             f"got {num.capacity_multiplier}.")
     if not num.checkpoint_every >= 0:
@@ -221,7 +225,7 @@ def _validate_fluid(scene: Scene, add, P, dummy_walls: bool = False,
     if not (0 < num.cfl <= 1.0):
         add("numerics.cfl", f"= {num.cfl} must lie in (0, 1]; 0.25 is the usual acoustic limit.")
     if not 0 <= num.skin <= MAX_SKIN:
-        add("numerics.skin", f"neighbour skin must lie in [0, {MAX_SKIN}] (in units of h; "
+        add("numerics.skin", f"neighbour skin must lie in [0, {MAX_SKIN:g}] (in units of h; "
             f"0.3 is usual), got {num.skin}: a wider skin lists pairs that never interact.")
     if num.neighbour_search not in SEARCHES:
         add("numerics.neighbour_search", f"unknown search {num.neighbour_search!r}: use "
@@ -477,6 +481,8 @@ def _validate_fluid(scene: Scene, add, P, dummy_walls: bool = False,
                     f"({which}): lower dt, or omit it to use the automatic step.")
         if not math.isfinite(dt_max):
             add("numerics", "could not determine a stable time step.")
+        else:
+            add_run_length(num, num.dt if num.dt and num.dt > 0 else dt_max, add)
 
 
 def _validate_coupled(scene: Scene, add, P) -> None:

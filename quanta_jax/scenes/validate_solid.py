@@ -19,7 +19,7 @@ from quanta_jax.scenes.discs import (
     select_in_region,
     touching_pairs,
 )
-from quanta_jax.scenes.field_checks import _did_you_mean, _is_box, _is_pair
+from quanta_jax.scenes.field_checks import _did_you_mean, _is_box, _is_pair, add_run_length
 from quanta_jax.scenes.model import Scene
 
 MAX_DISCS = 46340  # contact keys i * N + j must fit in int32
@@ -315,7 +315,7 @@ def validate_solid(scene: Scene, add, coupled: bool = False) -> None:
     if num.stop_kinetic_ratio is not None and not num.stop_kinetic_ratio > 0:
         add("numerics.stop_kinetic_ratio", f"must be > 0, got {num.stop_kinetic_ratio}.")
     if not 0 <= num.contact_skin <= MAX_CONTACT_SKIN:
-        add("numerics.contact_skin", f"must lie in [0, {MAX_CONTACT_SKIN}] (in mean radii; "
+        add("numerics.contact_skin", f"must lie in [0, {MAX_CONTACT_SKIN:g}] (in mean radii; "
             f"0.5 is usual), got {num.contact_skin}: a wider skin lists pairs that never "
             "touch.")
     gnames = [g.name for g in scene.discs]
@@ -384,6 +384,8 @@ def validate_solid(scene: Scene, add, coupled: bool = False) -> None:
                 f"{min(limits.values()):.4g} s ({which}, with dt_safety = {num.dt_safety}): "
                 "lower dt, or omit it to use the automatic step.")
     dt = num.dt if num.dt is not None else (min(limits.values()) if limits else None)
+    if dt and dt > 0 and math.isfinite(dt):
+        add_run_length(num, dt, add)
     if dt:
         for k, g in enumerate(scene.discs):
             if g.kind != "prescribed":
