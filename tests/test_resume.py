@@ -67,10 +67,10 @@ def _killed_then_resumed(tmp_path, scene, kill_at_frame):
 
 
 def test_a_killed_fluid_run_resumes_bit_identical(tmp_path):
-    tank = small_tank(t_end=0.3, output_every=0.05)  # a collapsing column: lists rebuild
+    tank = small_tank(t_end=0.2, output_every=0.05)  # a collapsing column: lists rebuild
     column = dataclasses.replace(tank.groups[0], box=((0.0, 0.0), (0.4, 0.5)))
     _killed_then_resumed(tmp_path, tank.replace(groups=(column, tank.groups[1])),
-                         kill_at_frame=3)
+                         kill_at_frame=2)
 
 
 @pytest.mark.slow

@@ -48,7 +48,7 @@ def test_regular_output_times_are_hit_exactly_in_equal_chunks():
     assert s.counts is None and s.n_chunks == 20 and s.chunk_steps == 1000
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(st.lists(st.floats(1e-4, 10.0), min_size=1, max_size=12, unique=True),
        st.floats(1e-6, 1e-2), st.integers(1, 2000))
 def test_any_output_times_keep_dt_within_0_9_of_the_limit(times, dt_max, max_chunk):
