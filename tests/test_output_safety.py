@@ -7,9 +7,11 @@ import signal
 import subprocess
 import sys
 
+import h5py
 import pytest
 
 import quanta_jax as q
+from quanta_jax.io.checkpoint import read_checkpoint
 from quanta_jax.io.hdf5 import OutputError, claim_output
 from tests.conftest import small_tank
 
@@ -88,6 +90,9 @@ def test_a_signal_ends_the_run_cleanly_with_its_frames_on_disk(tmp_path, signum,
     assert "Traceback" not in err and "keeps the frames written so far" in err
     assert d.status == "interrupted" and signal.Signals(signum).name in d.message
     assert len(d.t) >= 1 and d.log["steps"] >= 0
+    assert "--resume" in err  # how to continue, from the checkpoint taken at the stop
+    with h5py.File(d.path, "r") as f:
+        assert read_checkpoint(f)["step"] == d.log["steps"]
 
 
 def test_a_signal_during_set_up_leaves_a_valid_file_that_says_so(tmp_path):

@@ -194,11 +194,13 @@ def _settled(sim, budget, state, nbrs) -> bool:
 
 class RunInterrupted(KeyboardInterrupt):
     """SIGINT or SIGTERM stopped a run between two chunks; the file keeps every finished
-    frame, with status "interrupted".  ``exit_code``: 128 + the signal number."""
+    frame, with status "interrupted".  ``exit_code``: 128 + the signal number;
+    ``between_chunks``: False for a second signal, raised wherever the run was."""
 
-    def __init__(self, signum: int):
+    def __init__(self, signum: int, between_chunks: bool = True):
         super().__init__(f"stopped by {signal.Signals(signum).name}")
         self.exit_code = 128 + signum
+        self.between_chunks = between_chunks
 
 
 class _StopRequest:
@@ -211,7 +213,7 @@ class _StopRequest:
 
     def handler(self, signum, frame):
         if self.signum is not None:
-            raise RunInterrupted(signum)
+            raise RunInterrupted(signum, between_chunks=False)
         self.signum = signum
 
     def check(self):
@@ -438,8 +440,8 @@ def _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory,
         raise
     except KeyboardInterrupt as err:
         status, message = "interrupted", f"interrupted at t = {float(state.t):.6g} s"
-        if writer and every:  # stopped between chunks: resume from here
-            writer.write_checkpoint(state, nbrs, done)
+        if writer and every and getattr(err, "between_chunks", False):
+            writer.write_checkpoint(state, nbrs, done)  # resume from here
         if isinstance(err, RunInterrupted):
             message += f" ({err})"
         raise
