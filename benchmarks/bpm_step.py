@@ -21,8 +21,8 @@ import jax
 import jax.numpy as jnp
 from jax.ops import segment_sum
 
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.driver.run import make_chunk
-from quanta_jax.driver.simulation import prepare
 from quanta_jax.physics.bpm.parallel_bond import (
     bond_deformation,
     parallel_bond_forces,

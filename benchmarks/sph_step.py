@@ -36,8 +36,9 @@ import numpy as np
 
 from quanta_jax.compose.step import build_step
 from quanta_jax.core.neighbours import neighbour_list
-from quanta_jax.driver.run import _overflowed, make_chunk, reallocate
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
+from quanta_jax.driver.reallocation import reallocate
+from quanta_jax.driver.run import _overflowed, make_chunk
 from quanta_jax.physics.sph.kernels import CUBIC_SPLINE
 from quanta_jax.scenes.cases import load_case
 from quanta_jax.scenes.model import Group, Material, Numerics, Scene, SceneDomain

@@ -1,8 +1,8 @@
 """quanta_jax: a 2D differentiable simulator of multi-phase solid-fluid media in JAX."""
-__version__ = "0.1.0"
-
+from quanta_jax._version import __version__  # noqa: F401
+from quanta_jax.driver.prepare import prepare  # noqa: E402
 from quanta_jax.driver.run import RunResult, run  # noqa: E402
-from quanta_jax.driver.simulation import Simulation, prepare  # noqa: E402
+from quanta_jax.driver.simulation import Simulation  # noqa: E402
 from quanta_jax.io.hdf5 import OutputError, load  # noqa: E402
 from quanta_jax.scenes import Scene, SceneError, validate  # noqa: E402
 from quanta_jax.scenes.cases import case_names, load_case  # noqa: E402

@@ -4,7 +4,7 @@ import dataclasses
 
 import jax
 
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.validation.cantilever import cantilever_scene, measure_cantilever
 from quanta_jax.validation.impact import measure_impact
 from tests.test_effect_pruning import traced_scopes

@@ -6,7 +6,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.lab.rollout import rollout
 from quanta_jax.scenes.model import DiscGroup
 from quanta_jax.scenes.validate import SceneError

@@ -5,7 +5,7 @@ import jax
 import numpy as np
 import pytest
 
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.lab.rollout import rollout
 from quanta_jax.scenes.model import DiscGroup, Numerics, PointLoad, Scene, SceneDomain, Solid
 

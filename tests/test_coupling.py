@@ -9,7 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.physics.coupling.dummy_particles import body_loads, dummy_kinematics
 from quanta_jax.physics.coupling.momentum_exchange import momentum_exchange_forces
 from quanta_jax.scenes.cases import load_case

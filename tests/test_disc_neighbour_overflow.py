@@ -4,8 +4,8 @@ and the result equals a run whose buffer was big enough from the start."""
 import jax
 import numpy as np
 
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.driver.run import run
-from quanta_jax.driver.simulation import prepare
 from quanta_jax.scenes.model import DiscGroup, Numerics, Scene, SceneDomain, Solid
 
 

@@ -3,7 +3,7 @@ does not list must not appear in the traced program (checked on the jaxpr's name
 import jax
 import jax.extend  # noqa: F401  (jaxprs_in_params)
 
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 
 
 def traced_scopes(sim) -> set:

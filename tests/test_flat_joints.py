@@ -12,7 +12,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.physics.bpm.flat_joint import (
     flat_joint_forces,
     flat_joint_stiffness,

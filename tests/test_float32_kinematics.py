@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from quanta_jax.compose.disc_step import energy_budget
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.lab.rollout import rollout
 from quanta_jax.scenes.model import DiscGroup, Numerics, Scene, SceneDomain, Solid
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from quanta_jax.compose.step import build_rates
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.physics.sph.eos import (
     ideal_gas_density,
     ideal_gas_internal_energy,

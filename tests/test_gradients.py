@@ -6,7 +6,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.lab.rollout import CHECKPOINTING, differentiable_rollout
 from quanta_jax.validation.cantilever import cantilever_scene
 

@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.lab.genesis import GenesisSpec, genesis, regular_specimen
 from quanta_jax.lab.virtual_tests import (
     Loading,

@@ -9,8 +9,8 @@ import pytest
 
 from quanta_jax.core.neighbours import count_pairs
 from quanta_jax.driver.guards import InstabilityError
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.driver.run import run
-from quanta_jax.driver.simulation import prepare
 from quanta_jax.scenes.model import Group, Material, Numerics, Scene, SceneDomain
 
 T, SHRINK = 1.0, 0.6  # positions shrink to 40 % of their size over T

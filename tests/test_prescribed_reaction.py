@@ -3,7 +3,7 @@ on it (it did: local damping added -alpha |F| sign(v) to a moving platen's load,
 loads read 1 + alpha too high and the energy budget missed alpha / (1 + alpha) of the work)."""
 import numpy as np
 
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.scenes.model import DiscGroup, Numerics, Scene, SceneDomain, Solid
 
 

@@ -154,7 +154,7 @@ def test_gas_density_below_zero_is_named_as_the_cause():
     """A gas particle whose density the continuity equation took below zero (what the gas
     cylinder's near-vacuum wake did at 0.84 ms) stops the run at that step, and the message
     names it and the cure instead of blaming the time step."""
-    from quanta_jax.driver.simulation import prepare
+    from quanta_jax.driver.prepare import prepare
     from quanta_jax.validation.sod import sod_scene
 
     sim = prepare(sod_scene(0.02).with_numerics(t_end=0.01, output_times=(0.01,)))
@@ -171,7 +171,7 @@ def test_clumped_particles_are_named_as_the_cause():
     """Two fluid particles on one point (the end state of a pairing or barrier-pocket
     clump: no kernel-gradient repulsion is left between them) make the next step non-finite;
     the message names the pair instead of blaming the time step."""
-    from quanta_jax.driver.simulation import prepare
+    from quanta_jax.driver.prepare import prepare
 
     sim = prepare(small_tank(t_end=0.1, output_every=0.1))
     sim.state = sim.state.replace(r=sim.state.r.at[5].set(sim.state.r[6]))

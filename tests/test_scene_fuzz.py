@@ -12,8 +12,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.driver.run import make_chunk
-from quanta_jax.driver.simulation import prepare
 from quanta_jax.scenes.cases import case_names, load_case
 from quanta_jax.scenes.model import Scene, SceneFormatError
 from quanta_jax.scenes.validate import SceneError, validate

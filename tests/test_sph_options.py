@@ -10,8 +10,8 @@ import pytest
 
 from quanta_jax.core.neighbours import pair_geometry, scatter_terms
 from quanta_jax.core.space import Domain
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.driver.run import run
-from quanta_jax.driver.simulation import prepare
 from quanta_jax.physics.sph import (
     artificial_viscosity,
     density_diffusion,

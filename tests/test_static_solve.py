@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.lab.static import static_equilibrium
 from quanta_jax.validation.cantilever import cantilever_scene, euler_bernoulli_tip
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from quanta_jax.core.discs import DiscKind
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.lab.sweep import grid, set_leaf, sweeper
 from quanta_jax.validation.energy import bar_scene
 

@@ -24,6 +24,7 @@ from quanta_jax.driver.disc_simulation import (
     solid_params,
 )
 from quanta_jax.driver.guards import disc_health, fluid_health
+from quanta_jax.driver.reallocation import reallocate_list
 from quanta_jax.driver.simulation import (
     Simulation,
     has_gas,
@@ -235,7 +236,6 @@ def prepare_coupled(scene: Scene) -> Simulation:
 def _reallocate(sim, start_state, end_state, nbrs, overflowed):
     """Reallocate whichever of the fluid and contact lists overflowed during the chunk
     (``overflowed``: the lists at its end); the others stay as they were at its start."""
-    from quanta_jax.driver.run import reallocate_list
 
     fl, dn = nbrs
     if overflowed[0].did_buffer_overflow:

@@ -1,4 +1,7 @@
-"""Prepare a scene for running: initial state, parameters, neighbour list, step, schedule."""
+"""What every prepared scene is (:class:`Simulation`), its output :func:`schedule`, and the
+preparation of a fluid scene (:func:`prepare_fluid`).  ``driver.prepare.prepare`` picks the
+family; the disc and coupled families build on the pieces here and nothing here imports
+them."""
 from __future__ import annotations
 
 import dataclasses
@@ -21,7 +24,7 @@ from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE, GASES, ideal_gas_inte
 from quanta_jax.physics.sph.kernels import get_kernel
 from quanta_jax.physics.sph.morris_walls import wall_normals
 from quanta_jax.physics.sph.open_boundaries import parked
-from quanta_jax.scenes.coupled import coupling_effect, potential_flow_velocity
+from quanta_jax.scenes.coupled import potential_flow_velocity
 from quanta_jax.scenes.derived import (
     cutoff,
     group_positions,
@@ -31,7 +34,6 @@ from quanta_jax.scenes.derived import (
 )
 from quanta_jax.scenes.model import Scene
 from quanta_jax.scenes.open_boundary import boundary_particles, open_boundary_zones, run_domain_x
-from quanta_jax.scenes.validate import validate
 
 _KINDS = {"fluid": Kind.FLUID, "wall": Kind.WALL}
 
@@ -282,18 +284,8 @@ def step_model(scene: Scene, dt: float, wall_reactions: bool = False,
                      h_over_dx=num.h_over_dx, walls_weigh_density=has_gas(scene))
 
 
-def prepare(scene: Scene, max_memory: float | None = None) -> Simulation:
-    """Validate ``scene`` (``max_memory`` [bytes]: the limit of its memory estimate, default
-    80 % of the machine's) and build its initial state, parameters, step and schedule."""
-    validate(scene, max_memory)
-    if scene.has_discs and not scene.has_fluid:
-        from quanta_jax.driver.disc_simulation import prepare_discs
-
-        return prepare_discs(scene)
-    if scene.has_fluid and coupling_effect(scene) is not None:
-        from quanta_jax.driver.coupled_simulation import prepare_coupled
-
-        return prepare_coupled(scene)
+def prepare_fluid(scene: Scene) -> Simulation:
+    """Build a fluid scene (already validated): initial state, parameters, step, schedule."""
     num = scene.numerics
     dtype = real_dtype(num.precision)
     state = initial_state(scene, dtype)

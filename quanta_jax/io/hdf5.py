@@ -35,6 +35,7 @@ import h5py
 import jax
 import numpy as np
 
+from quanta_jax._version import __version__
 from quanta_jax.io.checkpoint import write_checkpoint
 from quanta_jax.io.xdmf import write_xdmf
 
@@ -116,8 +117,6 @@ def write_unstarted(claim: OutputClaim, scene, status: str, message: str) -> Non
     """A valid run file for a run that ended before its first frame (interrupted during
     set-up or compile): the scene, ``status`` and ``message``, no frames; releases
     ``claim``."""
-    from quanta_jax import __version__
-
     with h5py.File(claim.path, "w", locking=False) as f:
         f.attrs["quanta_jax_version"] = __version__
         f.attrs["scene_name"] = scene.name
@@ -133,8 +132,6 @@ class RunWriter:
     here, overwriting), which it releases when the run finishes."""
 
     def __init__(self, claim, scene, params, state):
-        from quanta_jax import __version__
-
         self.claim = claim if isinstance(claim, OutputClaim) else claim_output(claim, True)
         self.path = self.claim.path
         # the claim's flock is the lock: HDF5's own would collide with it

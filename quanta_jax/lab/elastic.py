@@ -31,7 +31,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.lab.chunks import advance, make_chunk
 from quanta_jax.lab.ensemble import stack_members
 from quanta_jax.lab.static import linear_response

@@ -27,7 +27,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from quanta_jax.driver.disc_simulation import disc_time_step
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.lab.ensemble import common_time_step, stack_members
 from quanta_jax.lab.genesis import GenesisSpec, cached_genesis
 from quanta_jax.lab.rollout import differentiable_rollout, rollout

@@ -43,7 +43,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from quanta_jax.core.discs import DiscKind
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.lab.chunks import advance, make_chunk
 from quanta_jax.physics.bpm.wall_contact import wall_stiffness
 from quanta_jax.scenes.model import (

@@ -15,8 +15,6 @@ import numbers
 
 import numpy as np
 
-from quanta_jax.scenes import model as m
-
 VECTOR, BOX, NAMES, NUMBERS, POINTS, FLAGS = "vector", "box", "names", "numbers", "points", "flags"
 # what each tuple field holds; tuples of tables (materials, groups ...) are checked per table
 SHAPES = {
@@ -33,13 +31,26 @@ SHAPES = {
     ("Scene", "effects"): NAMES, ("Scene", "body_force"): VECTOR,
     ("Scene", "artificial_viscosity"): VECTOR, ("Scene", "artificial_heat"): VECTOR,
 }
-_TABLES = {"domain": m.SceneDomain, "numerics": m.Numerics, "bonding": m.Bonding,
-           "open_boundary": m.OpenBoundary}
-_TABLE_LISTS = {"materials": m.Material, "groups": m.Group, "solids": m.Solid,
-                "discs": m.DiscGroup, "loads": m.PointLoad, "walls": m.Wall}
+# the tables of a scene, by the name of their data-model class (``scenes.model``, which
+# imports this module when it reads a file)
+_TABLES = {"domain": "SceneDomain", "numerics": "Numerics", "bonding": "Bonding",
+           "open_boundary": "OpenBoundary"}
+_TABLE_LISTS = {"materials": "Material", "groups": "Group", "solids": "Solid",
+                "discs": "DiscGroup", "loads": "PointLoad", "walls": "Wall"}
 _EXAMPLES = {VECTOR: "[x, y], e.g. [0.0, -9.81]", BOX: "[[x0, y0], [x1, y1]]",
              NAMES: 'a list of names, e.g. ["bottom", "left"]', NUMBERS: "a list of numbers",
              POINTS: "a list of [x, y] pairs", FLAGS: "[true, false] (x, y)"}
+
+
+class SceneError(ValueError):
+    """One or more invalid scene fields.  ``problems`` is a list of (field, message)."""
+
+    def __init__(self, scene_name: str, problems: list):
+        self.problems = problems
+        lines = [f"scene '{scene_name}' is invalid ({len(problems)} problem"
+                 f"{'s' if len(problems) > 1 else ''}):"]
+        lines += [f"  - {field}: {msg}" for field, msg in problems]
+        super().__init__("\n".join(lines))
 
 
 _DIMS = {VECTOR: (2,), BOX: (2, 2), NUMBERS: (None,), POINTS: (None, 2)}
@@ -121,12 +132,12 @@ def field_type_problems(obj, path: str = "") -> list:
                 continue
             for i, item in enumerate(x):
                 at = f"{where}[{i}]"
-                if not isinstance(item, _TABLE_LISTS[f.name]):
+                if type(item).__name__ != _TABLE_LISTS[f.name]:
                     problems.append((at, f"must be a table, got {_shown(item)}."))
                 else:
                     problems += field_type_problems(item, _label(at, item))
         elif cls == "Scene" and f.name in _TABLES:
-            if not isinstance(x, _TABLES[f.name]):
+            if type(x).__name__ != _TABLES[f.name]:
                 problems.append((where, f"must be a table ([{f.name}]), got {_shown(x)}."))
             else:
                 problems += field_type_problems(x, where)

@@ -349,8 +349,7 @@ class Scene:
     def from_dict(cls, data: dict) -> "Scene":
         """Build a scene from plain data; raises :class:`SceneFormatError` (unknown or
         missing key) or ``SceneError`` (a value of the wrong type or shape)."""
-        from quanta_jax.scenes.field_types import field_type_problems
-        from quanta_jax.scenes.validate import SceneError
+        from quanta_jax.scenes.field_types import SceneError, field_type_problems
 
         scene = _build(cls, data, "")
         problems = field_type_problems(scene)

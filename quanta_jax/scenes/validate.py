@@ -19,23 +19,11 @@ from quanta_jax.scenes.derived import (
     wall_layers_needed,
 )
 from quanta_jax.scenes.field_checks import _did_you_mean, _is_box, _is_pair, add_run_length
-from quanta_jax.scenes.field_types import field_type_problems
+from quanta_jax.scenes.field_types import SceneError, field_type_problems
 from quanta_jax.scenes.geometry import SIDES
 from quanta_jax.scenes.model import Scene
 from quanta_jax.scenes.size import size_problems
 from quanta_jax.scenes.validate_solid import validate_solid
-
-
-class SceneError(ValueError):
-    """One or more invalid scene fields.  ``problems`` is a list of (field, message)."""
-
-    def __init__(self, scene_name: str, problems: list):
-        self.problems = problems
-        lines = [f"scene '{scene_name}' is invalid ({len(problems)} problem"
-                 f"{'s' if len(problems) > 1 else ''}):"]
-        lines += [f"  - {field}: {msg}" for field, msg in problems]
-        super().__init__("\n".join(lines))
-
 
 MAX_SKIN = 2.0  # neighbour skin [h]
 MAX_FRAMES = 1e6

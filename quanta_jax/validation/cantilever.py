@@ -17,8 +17,8 @@ import time
 import jax
 import numpy as np
 
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.driver.run import run
-from quanta_jax.driver.simulation import prepare
 from quanta_jax.lab.static import linear_response, static_equilibrium
 from quanta_jax.scenes.cases import load_case
 from quanta_jax.scenes.geometry import square_packing

@@ -24,12 +24,12 @@ import time
 
 import numpy as np
 
+import quanta_jax.validation.cavity_reference as ref
 from quanta_jax.core.state import Kind
 from quanta_jax.physics.sph.kernels import KERNELS
 from quanta_jax.scenes.cases import load_case
 from quanta_jax.scenes.derived import smoothing_length, wall_layers_needed
 from quanta_jax.scenes.model import Group, SceneDomain
-from quanta_jax.validation import cavity_reference as ref
 from quanta_jax.validation.figures import error_vs_time
 
 # mean absolute error goals in units of U (issue 3)

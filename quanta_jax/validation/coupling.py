@@ -86,8 +86,8 @@ def released_acceleration(coupling="dummy_particle_coupling", dx=0.02, s=2.0,
                           precision="float32", settled=None, tank=0.6) -> dict:
     """Settle the fluid around the held disc, release it, fit its initial acceleration.
     ``settled``: a :func:`buoyancy` result of the same set-up to start from."""
+    from quanta_jax.driver.prepare import prepare
     from quanta_jax.driver.run import run
-    from quanta_jax.driver.simulation import prepare
 
     scene = submerged_scene(coupling, dx, precision, density=s * 1000.0, tank=tank)
     rho, g, R = _geometry(scene)

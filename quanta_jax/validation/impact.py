@@ -13,7 +13,7 @@ import math
 import jax.numpy as jnp
 import numpy as np
 
-from quanta_jax.driver.simulation import prepare
+from quanta_jax.driver.prepare import prepare
 from quanta_jax.lab.rollout import rollout
 from quanta_jax.scenes.model import DiscGroup, Numerics, Scene, SceneDomain, Solid
 
