@@ -75,10 +75,7 @@ def mutated_scene(draw, names):
     name = draw(st.sampled_from(names))
     data = CASES[name]
     path = draw(st.sampled_from(list(_leaves(data))))
-    parent = data
-    for k in path[:-1]:
-        parent = parent[k]
-    how = draw(st.sampled_from(_mutations(parent[path[-1]])))
+    how = draw(st.sampled_from(_mutations(_at(data, path))))
     return name, path, how, _mutate(data, path, how)
 
 
@@ -107,6 +104,10 @@ def test_every_mutation_is_refused_by_name_or_validates(case):
 def _prepare_and_run_one_chunk(data):
     scene = _load_and_validate(data)
     assume(scene is not None)  # this tier is for the mutations that validate
+    _run_one_chunk(scene)
+
+
+def _run_one_chunk(scene):
     sim = prepare(scene.with_numerics(max_chunk_steps=2))
     chunk = make_chunk(sim)
     steps = None if sim.chunk_counts is None else jnp.int32(sim.chunk_counts[0])
@@ -131,3 +132,48 @@ def test_mutations_that_validate_prepare_and_run_a_chunk(case):
 @given(mutated_scene(list(CASES)))
 def test_mutations_of_every_scene_prepare_and_run_a_chunk(case):
     _prepare_and_run_one_chunk(case[3])
+
+
+def sweep(run_sample: int = 0, seed: int = 0) -> int:
+    """Every mutation of every bundled scene through load and validate; with ``run_sample``,
+    that many random ones that validate are also prepared and run a chunk.  Prints each
+    escape (exception type, where, which mutation) and returns their number."""
+    import random
+    import time
+    import traceback
+
+    jobs = [(name, path, how) for name, data in CASES.items() for path in _leaves(data)
+            for how in _mutations(_at(data, path))]
+    escapes, valid, t0 = 0, [], time.perf_counter()
+    for name, path, how in jobs:
+        data = _mutate(CASES[name], path, how)
+        try:
+            scene = _load_and_validate(data)
+            if scene is not None:
+                valid.append(scene)
+        except Exception as err:  # noqa: BLE001 (the point is to see anything escape)
+            escapes += 1
+            where = traceback.extract_tb(err.__traceback__)[-1]
+            print(f"escape: {type(err).__name__} at {where.filename}:{where.lineno} from "
+                  f"{name} {path} -> {how!r}: {err}")
+    print(f"{len(jobs)} mutations validated in {time.perf_counter() - t0:.0f} s, "
+          f"{len(valid)} valid, {escapes} escapes")
+    for scene in random.Random(seed).sample(valid, min(run_sample, len(valid))):
+        try:
+            _run_one_chunk(scene)
+        except Exception as err:  # noqa: BLE001
+            escapes += 1
+            print(f"escape on running {scene.name}: {type(err).__name__}: {err}")
+    return escapes
+
+
+def _at(data, path):
+    for k in path:
+        data = data[k]
+    return data
+
+
+if __name__ == "__main__":  # python -m tests.test_scene_fuzz [RUN_SAMPLE]
+    import sys
+
+    sys.exit(1 if sweep(int(sys.argv[1]) if len(sys.argv) > 1 else 0) else 0)
