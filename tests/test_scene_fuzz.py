@@ -158,12 +158,15 @@ def sweep(run_sample: int = 0, seed: int = 0) -> int:
                   f"{name} {path} -> {how!r}: {err}")
     print(f"{len(jobs)} mutations validated in {time.perf_counter() - t0:.0f} s, "
           f"{len(valid)} valid, {escapes} escapes")
-    for scene in random.Random(seed).sample(valid, min(run_sample, len(valid))):
+    sample = random.Random(seed).sample(valid, min(run_sample, len(valid)))
+    for scene in sample:
         try:
             _run_one_chunk(scene)
         except Exception as err:  # noqa: BLE001
             escapes += 1
             print(f"escape on running {scene.name}: {type(err).__name__}: {err}")
+    if sample:
+        print(f"{len(sample)} valid mutations prepared and run a chunk; {escapes} escapes in all")
     return escapes
 
 

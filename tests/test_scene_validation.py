@@ -96,6 +96,9 @@ CASES = {
                                          "never interact"),
     # size (scenes.size): refused before any particle is placed
     "a trillion particles": (BASE.with_numerics(dx=1e-6), "numerics.dx", "GiB of memory"),
+    "a domain of 1e30 m": (BASE.replace(domain=dataclasses.replace(BASE.domain,
+                                                                   hi=(1.2, 1e30))),
+                           "domain", "cells of the neighbour search"),
 }
 
 SOD = Scene.load(Path(__file__).parents[1] / "quanta_jax/scenes/cases/sod_shock_tube.toml")

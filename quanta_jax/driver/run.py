@@ -251,7 +251,7 @@ def _resumable(claim, scene):
     if ckpt is None:
         raise OutputError(f"--resume {path}: the run stopped before its first checkpoint "
                           "(numerics.checkpoint_every frames): start it again")
-    if stored != scene:
+    if stored.to_toml() != scene.to_toml():  # as the file holds it
         a, b = stored.to_dict(), scene.to_dict()
         diff = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
         raise OutputError(f"--resume {path}: it holds a run of another scene ('{stored.name}'"

@@ -5,7 +5,10 @@ The memory model is measured, not derived: peak resident memory of ``quanta run 
 on CPU at dx = 0.02, 0.01, 0.005 m (2 844, 9 270, 32 922 particles, float32) was 800, 854
 and 960 MiB: about 0.8 GiB of fixed cost (the Python process, JAX, compiled programs) and 4.5
 to 8.4 KiB per particle; :data:`BYTES_PER_PARTICLE` takes the upper figure, and a float64
-scene twice that.  Discs are counted like particles.
+scene twice that.  Discs are counted like particles.  The neighbour search holds arrays over
+its cells (half a reach wide, over the domain padded by two reaches on a non-periodic axis),
+so a domain far larger than its particles needs (``core.neighbours``) costs memory too:
+:data:`BYTES_PER_CELL` per cell.
 """
 from __future__ import annotations
 
@@ -15,10 +18,11 @@ import os
 import h5py
 
 from quanta_jax.physics.sph.kernels import KERNELS
-from quanta_jax.scenes.derived import wall_layers_needed
+from quanta_jax.scenes.derived import cutoff, wall_layers_needed
 from quanta_jax.scenes.model import Scene
 
 FIXED_BYTES = 0.8 * 2**30
+BYTES_PER_CELL = 48  # a cell of the neighbour search: its start, count and slot table
 BYTES_PER_PARTICLE = 8.5 * 2**10
 MEMORY_FRACTION = 0.8  # of the machine's memory, the default limit of a scene's estimate
 
@@ -85,7 +89,28 @@ def scene_size(scene: Scene) -> dict:
             n += ob.pool if ob.pool is not None else max(int(0.06 * lattice), 0)
     discs = sum(_disc_count(g) for g in scene.discs)
     per = BYTES_PER_PARTICLE * (2 if num.precision == "float64" else 1)
-    return {"particles": n, "discs": discs, "bytes": FIXED_BYTES + per * (n + discs)}
+    cells = sum(_search_cells(scene, reach) for reach in _reaches(scene))
+    return {"particles": n, "discs": discs, "cells": cells,
+            "bytes": FIXED_BYTES + per * (n + discs) + BYTES_PER_CELL * cells}
+
+
+def _reaches(scene: Scene) -> list:
+    """The reach (cutoff + skin) [m] of each neighbour list the scene's run builds."""
+    num, out = scene.numerics, []
+    if scene.has_fluid and num.dx is not None and num.dx > 0 and num.kernel in KERNELS:
+        out.append(cutoff(scene) + num.skin * num.h_over_dx * num.dx)
+    radii = [r for g in scene.discs for r in ([g.radius] if g.radius else list(g.radii or ()))]
+    if "linear_contact" in scene.effects and radii and min(radii) > 0:
+        out.append(2.0 * max(radii) + num.contact_skin * sum(radii) / len(radii))
+    return out
+
+
+def _search_cells(scene: Scene, reach: float) -> float:
+    d = scene.domain
+    cells = 1.0
+    for lo, hi, periodic in zip(d.lo, d.hi, d.periodic):
+        cells *= max(1.0, (hi - lo + (0.0 if periodic else 4.0 * reach)) / (0.5 * reach))
+    return cells
 
 
 def size_problems(scene: Scene, max_memory: float | None = None) -> list:
@@ -95,9 +120,15 @@ def size_problems(scene: Scene, max_memory: float | None = None) -> list:
     size = scene_size(scene)
     if size["bytes"] <= limit:
         return []
-    field = "numerics.dx" if size["particles"] >= size["discs"] else "discs"
-    return [(field, f"the scene would hold {size['particles']:,} particles and "
-             f"{size['discs']:,} discs, about {size['bytes'] / 2**30:,.1f} GiB of memory, "
-             f"above the limit of {limit / 2**30:.1f} GiB: coarsen the resolution "
-             "(a larger dx or disc radius) or shrink the geometry; to run it anyway raise "
-             "the limit (quanta run --max-memory GIB, run(..., max_memory=bytes)).")]
+    counted = size["bytes"] - BYTES_PER_CELL * size["cells"]
+    if BYTES_PER_CELL * size["cells"] > counted:  # the domain, not the particles
+        field, what = "domain", (f"its domain is {size['cells']:,.0f} cells of the neighbour "
+                                 "search")
+        fix = "shrink the domain to what the particles can reach"
+    else:
+        field = "numerics.dx" if size["particles"] >= size["discs"] else "discs"
+        what = f"the scene would hold {size['particles']:,} particles and {size['discs']:,} discs"
+        fix = "coarsen the resolution (a larger dx or disc radius) or shrink the geometry"
+    return [(field, f"{what}, about {size['bytes'] / 2**30:,.1f} GiB of memory, above the "
+             f"limit of {limit / 2**30:.1f} GiB: {fix}; to run it anyway raise the limit "
+             "(quanta run --max-memory GIB, run(..., max_memory=bytes)).")]
