@@ -89,7 +89,8 @@ def scene_size(scene: Scene) -> dict:
             n += ob.pool if ob.pool is not None else max(int(0.06 * lattice), 0)
     discs = sum(_disc_count(g) for g in scene.discs)
     per = BYTES_PER_PARTICLE * (2 if num.precision == "float64" else 1)
-    cells = sum(_search_cells(scene, reach) for reach in _reaches(scene))
+    # (a reach <= 0 comes from a field the rules refuse next)
+    cells = sum(_search_cells(scene, reach) for reach in _reaches(scene) if reach > 0)
     return {"particles": n, "discs": discs, "cells": cells,
             "bytes": FIXED_BYTES + per * (n + discs) + BYTES_PER_CELL * cells}
 
@@ -99,7 +100,8 @@ def _reaches(scene: Scene) -> list:
     num, out = scene.numerics, []
     if scene.has_fluid and num.dx is not None and num.dx > 0 and num.kernel in KERNELS:
         out.append(cutoff(scene) + num.skin * num.h_over_dx * num.dx)
-    radii = [r for g in scene.discs for r in ([g.radius] if g.radius else list(g.radii or ()))]
+    radii = [float(r) for g in scene.discs
+             for r in ([g.radius] if g.radius else (g.radii if g.radii is not None else ()))]
     if "linear_contact" in scene.effects and radii and min(radii) > 0:
         out.append(2.0 * max(radii) + num.contact_skin * sum(radii) / len(radii))
     return out
