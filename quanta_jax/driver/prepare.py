@@ -15,6 +15,11 @@ def prepare(scene: Scene, max_memory: float | None = None) -> Simulation:
     """Validate ``scene`` (``max_memory`` [bytes]: the limit of its memory estimate, default
     80 % of the machine's) and build its initial state, parameters, step and schedule."""
     validate(scene, max_memory)
+    return build(scene)
+
+
+def build(scene: Scene) -> Simulation:
+    """:func:`prepare` of a scene already validated."""
     if scene.has_discs and not scene.has_fluid:
         return prepare_discs(scene)
     if scene.has_fluid and coupling_effect(scene) is not None:

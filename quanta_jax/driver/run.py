@@ -18,17 +18,18 @@ import time
 from pathlib import Path
 from typing import Optional
 
+import h5py
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from quanta_jax.core.neighbours import cell_list_overflowed, pair_buffer_overflowed
 from quanta_jax.driver.guards import InstabilityError, diagnose, is_healthy
-from quanta_jax.driver.prepare import prepare
+from quanta_jax.driver.prepare import build
 from quanta_jax.driver.progress import Progress
 from quanta_jax.driver.reallocation import MAX_REALLOCATIONS, reallocate
 from quanta_jax.driver.simulation import Simulation
-from quanta_jax.io.checkpoint import restore
+from quanta_jax.io.checkpoint import read_checkpoint, restore
 from quanta_jax.io.hdf5 import OutputError, RunWriter, claim_output, write_unstarted
 from quanta_jax.scenes.model import Scene
 from quanta_jax.scenes.size import scene_size
@@ -234,10 +235,6 @@ def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
 
 def _resumable(claim, scene):
     """The checkpoint of the run file ``claim`` holds, checked against ``scene``."""
-    import h5py
-
-    from quanta_jax.io.checkpoint import read_checkpoint
-
     path = claim.path
     try:
         with h5py.File(path, "r", locking=False) as f:
@@ -286,10 +283,12 @@ def _run(scene, out, progress, keep_frames, log, overwrite, stop, max_memory,
         log(f"{scene.name}: about {size['particles'] + size['discs']:,} particles and discs, "
             f"about {size['bytes'] / 2**30:.2g} GiB of memory; setting up and compiling")
     try:
-        sim = scene if isinstance(scene, Simulation) else prepare(scene, max_memory)
+        sim = scene if isinstance(scene, Simulation) else build(scene)  # validated above
         stop.check()
     except KeyboardInterrupt as err:  # the file says so, and why it has no frames
-        if claim is not None:
+        if claim is not None and resume:  # the stopped run's file stays as it was
+            claim.release()
+        elif claim is not None:
             write_unstarted(claim, getattr(scene, "scene", scene), "interrupted",
                             f"interrupted during set-up and "
                             f"compile, before the first frame ({err or 'SIGINT'})")
