@@ -7,9 +7,11 @@ counts (nested checkpointing).  float64.
         [--memory-steps 750 3000] [--only compare|gradients|memory]
     python benchmarks/strength_gradients.py --scan uniaxial tensile 2e-5 [--temperature T]
 
-Specimens: ``lab.strength.SMALL_SPECIMENS`` (genesis, ~50 discs); Lac du Bonnet
-micro-parameters with the shear strength ``SHEAR_STRENGTH`` (so that both failure modes
-occur before the peak).  Memory is XLA's account of the compiled gradient program
+Specimens: ``lab.strength.SMALL_SPECIMENS`` (genesis, ~50 discs); materials
+``validation.lac_du_bonnet.GRADIENT_CHECK_*`` (Lac du Bonnet's parallel bonds with
+tau_c = 100 MPa, its flat joints with c = 150 +- 30 MPa and element friction 0.4: both
+failure modes before the peak).
+Memory is XLA's account of the compiled gradient program
 (temporaries + outputs + arguments), as ``benchmarks/gradient_memory.py``.
 """
 from __future__ import annotations
@@ -24,24 +26,33 @@ jax.config.update("jax_enable_x64", True)
 import numpy as np  # noqa: E402
 
 from quanta_jax.lab import strength as S  # noqa: E402
-from quanta_jax.validation.lac_du_bonnet import LAC_DU_BONNET  # noqa: E402
+from quanta_jax.validation.lac_du_bonnet import (  # noqa: E402
+    GRADIENT_CHECK_FLAT_JOINT_STEPS as FLAT_JOINT_STEPS,
+)
+from quanta_jax.validation.lac_du_bonnet import (  # noqa: E402
+    GRADIENT_CHECK_FLAT_JOINTS as FLAT_JOINTS,
+)
+from quanta_jax.validation.lac_du_bonnet import (  # noqa: E402
+    GRADIENT_CHECK_PARALLEL_BONDS as SOLID,
+)
 
-SHEAR_STRENGTH = 100e6
-SOLID = dataclasses.replace(LAC_DU_BONNET, shear_strength=SHEAR_STRENGTH)
+
+def specimen_test(kind, breakage="smooth", n_steps=3000, solid=SOLID):
+    if solid is FLAT_JOINTS:
+        return S.small_strength_test(kind, solid, breakage, FLAT_JOINT_STEPS[kind],
+                                     bond_model="flat_joints")
+    return S.small_strength_test(kind, solid, breakage, n_steps)
 
 
-def specimen_test(kind, breakage="smooth", n_steps=3000):
-    return S.small_strength_test(kind, SOLID, breakage, n_steps)
-
-
-def compare(kind):
+def compare(kind, solid=SOLID):
     out = {}
     for brk in ("hard", "smooth"):
-        t = specimen_test(kind, brk)
+        t = specimen_test(kind, brk, solid=solid)
         s = S.stress_history(t)["stress"]
         k = int(np.argmax(s))
         out[brk] = float(s[k])
-        print(f"{kind:9s} {brk:6s}: {t.sim.state.n} discs, {t.sim.state.bonds.count} bonds, "
+        print(f"{t.sim.model.bond_effect:14s} {kind:9s} {brk:6s}: {t.sim.state.n} discs, "
+              f"{t.sim.state.bonds.count} bonds, "
               f"peak {s[k] / 1e6:.3f} MPa at step {k} of {t.n_steps} (dt {t.dt:.3g} s)")
     print(f"{kind:9s} smooth / hard - 1 = {out['smooth'] / out['hard'] - 1:+.4f}")
 
@@ -49,7 +60,9 @@ def compare(kind):
 # the derivatives of the docs table: (kind, solid, strength, softmax temperature)
 CASES = (("uniaxial", SOLID, "tensile", 0.0), ("uniaxial", SOLID, "tensile", 2e6),
          ("uniaxial", SOLID, "shear", 0.0),
-         ("brazilian", dataclasses.replace(SOLID, tensile_strength=60e6), "tensile", 2e6))
+         ("brazilian", dataclasses.replace(SOLID, tensile_strength=60e6), "tensile", 2e6),
+         ("uniaxial", FLAT_JOINTS, "tensile", 2e6), ("uniaxial", FLAT_JOINTS, "shear", 0.0),
+         ("brazilian", FLAT_JOINTS, "tensile", 0.0))
 
 
 def peak_scan(kind, solid, strength, temperature, rels):
@@ -57,14 +70,16 @@ def peak_scan(kind, solid, strength, temperature, rels):
     vmapped call (the peak recomputed from each member's stress history)."""
     from quanta_jax.lab.virtual_tests import platen_load
 
-    t = S.small_strength_test(kind, solid)
+    t = specimen_test(kind, solid=solid)
     sim, p0 = t.sim, t.sim.params
-    x0 = float((p0.tensile_strength if strength == "tensile" else p0.shear_strength)[0])
+    model = sim.model.bond_effect
+    x0 = float(getattr(p0, S.STRENGTH_LEAVES[model][0 if strength == "tensile" else 1])[0])
     peak = S.differentiable_peak_stress(t, temperature=temperature)
-    ad = float(jax.jit(jax.grad(lambda x: peak(S.with_strengths(p0, **{strength: x}))))(x0))
+    ad = float(jax.jit(jax.grad(lambda x: peak(S.with_strengths(p0, **{strength: x},
+                                                                bond_model=model))))(x0))
 
     def history(x):
-        p = S.with_strengths(p0, **{strength: x})
+        p = S.with_strengths(p0, **{strength: x}, bond_model=model)
         state = sim.init(sim.state, sim.nbrs, p)
 
         def body(c, _):
@@ -90,7 +105,7 @@ def gradients(rels):
         m = len(rels)
         fd = [(peaks[m + k] - peaks[m - 1 - k]) / (2 * rels[k] * x0) for k in range(m)]
         how = "max" if temperature <= 0 else f"softmax {temperature:g} Pa"
-        print(f"d{kind}/d({strength}) [{how}]: AD {ad:.5g}; FD "
+        print(f"{solid.name}: d{kind}/d({strength}) [{how}]: AD {ad:.5g}; FD "
               + ", ".join(f"{r:g}: {v:.4g}" for r, v in zip(rels, fd)))
 
 
@@ -135,8 +150,9 @@ def main():
     if a.only in (None, "memory"):
         memory(a.memory_steps)
     if a.only in (None, "compare"):
-        for kind in S.KINDS:
-            compare(kind)
+        for solid in (SOLID, FLAT_JOINTS):
+            for kind in S.KINDS:
+                compare(kind, solid)
     if a.only in (None, "gradients"):
         gradients(a.rel)
 

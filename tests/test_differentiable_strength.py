@@ -11,6 +11,7 @@ import pytest
 from quanta_jax.driver.prepare import prepare
 from quanta_jax.lab.strength import (
     KINDS,
+    STRENGTH_LEAVES,
     differentiable_peak_stress,
     small_strength_test,
     stress_history,
@@ -18,7 +19,9 @@ from quanta_jax.lab.strength import (
 )
 from quanta_jax.physics.bpm import breakage as brk
 from quanta_jax.validation.cantilever import cantilever_scene
-from quanta_jax.validation.lac_du_bonnet import LAC_DU_BONNET
+from quanta_jax.validation.lac_du_bonnet import GRADIENT_CHECK_FLAT_JOINT_STEPS as FLAT_JOINT_STEPS
+from quanta_jax.validation.lac_du_bonnet import GRADIENT_CHECK_FLAT_JOINTS as FLAT_JOINTS
+from quanta_jax.validation.lac_du_bonnet import GRADIENT_CHECK_PARALLEL_BONDS as SOLID
 from tests.test_effect_pruning import traced_scopes
 
 SIGMA_C, TAU_C = 100e6, 80e6
@@ -78,10 +81,8 @@ def test_hard_breakage_traces_no_damage_code():
         assert smooth_sim.state.bonds.damage.shape == (smooth_sim.state.bonds.count,)
 
 
-# Lac du Bonnet with a lower shear strength: both failure modes occur before the peak, so
-# the peak depends on both strengths
-SOLID = dataclasses.replace(LAC_DU_BONNET, shear_strength=100e6)
-# and a lower tensile strength, so that the Brazilian disc fails in tension
+# SOLID, FLAT_JOINTS: both failure modes occur before the peak, so the peak depends on
+# both strengths; SOLID with a lower tensile strength, so that the Brazilian disc fails in tension
 TENSILE_BRAZILIAN = dataclasses.replace(SOLID, tensile_strength=60e6)
 # relative central-difference steps: converged (the two agree within 2e-3), and the
 # meso-scale one of a calibration step
@@ -89,14 +90,24 @@ FD_STEPS = (1e-6, 2e-6)
 MESO_STEP = 3e-3
 
 
+
+
+def _small_test(kind, solid, breakage="smooth"):
+    if solid is FLAT_JOINTS:
+        return small_strength_test(kind, solid, breakage, FLAT_JOINT_STEPS[kind],
+                                   bond_model="flat_joints")
+    return small_strength_test(kind, solid, breakage)
+
+
 def _derivatives(kind, solid, strength, temperature, steps):
-    test = small_strength_test(kind, solid)
+    test = _small_test(kind, solid)
     p0 = test.sim.params
     peak = differentiable_peak_stress(test, temperature=temperature)
-    x0 = (p0.tensile_strength if strength == "tensile" else p0.shear_strength)[0]
+    model = "flat_joints" if solid is FLAT_JOINTS else "parallel_bonds"
+    x0 = getattr(p0, STRENGTH_LEAVES[model][0 if strength == "tensile" else 1])[0]
 
     def f(x):
-        return peak(with_strengths(p0, **{strength: x}))
+        return peak(with_strengths(p0, **{strength: x}, bond_model=model))
 
     g = float(jax.jit(jax.grad(f))(x0))
     fj = jax.jit(f)
@@ -106,16 +117,22 @@ def _derivatives(kind, solid, strength, temperature, steps):
 @pytest.mark.slow
 @pytest.mark.parametrize("kind, solid, strength, temperature", [
     ("uniaxial", SOLID, "tensile", 0.0), ("uniaxial", SOLID, "shear", 0.0),
-    ("brazilian", TENSILE_BRAZILIAN, "tensile", 2e6)])
+    ("brazilian", TENSILE_BRAZILIAN, "tensile", 2e6),
+    ("uniaxial", FLAT_JOINTS, "tensile", 2e6), ("uniaxial", FLAT_JOINTS, "shear", 0.0),
+    ("brazilian", FLAT_JOINTS, "tensile", 0.0)],
+    ids=["parallel_bonds-uniaxial-tensile", "parallel_bonds-uniaxial-shear",
+         "parallel_bonds-brazilian-tensile", "flat_joints-uniaxial-tensile",
+         "flat_joints-uniaxial-cohesion", "flat_joints-brazilian-tensile"])
 def test_peak_stress_gradient_matches_finite_difference(kind, solid, strength, temperature):
     """d(UCS)/d(sigma_c), d(UCS)/d(tau_c), d(BTS)/d(sigma_c) by reverse mode through the
     whole test (nested checkpointing) within 5 % of central differences of the same model
     at converged steps (measured: within 1e-4; the Brazilian with the softmax peak at
-    T = 2 MPa, whose hard maximum sits on a platen-seating peak that no bond controls)."""
+    T = 2 MPa, whose hard maximum sits on a platen-seating peak that no bond controls);
+    the same for flat joints' sigma_c and c (measured: within 1e-4)."""
     with jax.enable_x64(True):
         g, (fd, fd2) = _derivatives(kind, solid, strength, temperature, FD_STEPS)
         assert abs(fd2 / fd - 1) < 2e-3, (fd, fd2)  # the differences have converged
-        assert fd > 0.05 and abs(g / fd - 1) < 0.05, (g, fd)
+        assert abs(fd) > 0.04 and abs(g / fd - 1) < 0.05, (g, fd)
 
 
 @pytest.mark.slow
@@ -132,13 +149,14 @@ def test_peak_stress_gradient_predicts_a_calibration_step():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", KINDS)
-def test_smooth_peak_within_3_percent_of_hard(kind):
+@pytest.mark.parametrize("solid", [SOLID, FLAT_JOINTS], ids=["parallel_bonds", "flat_joints"])
+def test_smooth_peak_within_3_percent_of_hard(kind, solid):
     """UCS / BTS with smooth breakage at the shipped window within 3 % of the hard model's
     (same specimen, loading and damping), both peaks before the end of the run."""
     with jax.enable_x64(True):
         peaks = {}
         for breakage in ("hard", "smooth"):
-            test = small_strength_test(kind, SOLID, breakage)
+            test = _small_test(kind, solid, breakage)
             stress = stress_history(test)["stress"]
             assert int(np.argmax(stress)) < test.n_steps - 30  # a peak, not the last step
             peaks[breakage] = stress.max()

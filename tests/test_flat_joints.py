@@ -35,10 +35,11 @@ def _float64():
         yield
 
 
-@functools.partial(jax.jit, static_argnums=0)
+@functools.partial(jax.jit, static_argnums=0, static_argnames="window")
 def _interface(n_el, du, theta_i=0.0, theta_j=0.0, bonded=None, slip=None, shear_old=0.0,
-               strengths=UNBREAKABLE, friction=0.5):
-    """One interface between two equal discs along x, from their displacement du."""
+               strengths=UNBREAKABLE, friction=0.5, damage=None, window=0.0):
+    """One interface between two equal discs along x, from their displacement du (smooth
+    breakage with ``damage`` and ``window``)."""
     r = jnp.array([R])
     d0 = jnp.array([[2 * R, 0.0]])
     deform = bond_deformation(d0, jnp.asarray(du, float).reshape(1, 2), r, r,
@@ -48,7 +49,8 @@ def _interface(n_el, du, theta_i=0.0, theta_j=0.0, bonded=None, slip=None, shear
     bonded = jnp.ones((1, n_el), bool) if bonded is None else bonded
     slip = jnp.zeros((1, n_el)) if slip is None else slip
     return flat_joint_forces(stiff, deform, elements, jnp.zeros((1, n_el)), bonded, slip,
-                             jnp.array([shear_old]), jnp.array([friction]), strengths, r, r)
+                             jnp.array([shear_old]), jnp.array([friction]), strengths, r, r,
+                             damage=damage, window=window)
 
 
 def test_normal_stiffness_and_forces_from_energy():
@@ -82,7 +84,7 @@ def test_elements_break_one_by_one_under_growing_bending():
     angles = np.linspace(0.0, 1.2 * sigma_c / (k_n * np.abs(x).min()), 400)
     counts, first_break = [], {}
     for a in angles:
-        _, _, _, _, (bonded, mode, _), _ = _interface(n_el, (0.0, 0.0), 0.0, a, bonded,
+        _, _, _, _, (bonded, mode, _, _), _ = _interface(n_el, (0.0, 0.0), 0.0, a, bonded,
                                                       strengths=strengths)
         assert not np.any(np.asarray(mode) == 2)  # no shear: the shear displacement is 0
         for e in np.flatnonzero(np.asarray(mode)[0] == 1):
@@ -127,6 +129,54 @@ def test_broken_interface_in_compression_resists_rotation():
                                           jnp.array([R]), jnp.zeros(1), (k_n * 2 * R, k_n),
                                           0.5, 1e-7)
     assert float(ti[0]) == 0.0 and float(tj[0]) == 0.0
+
+
+def test_smooth_elements_tend_to_the_hard_ones():
+    """Smooth breakage with w -> 0 (1e-9) breaks the same elements at the same bending
+    angles as the hard criterion, with the same moments."""
+    n_el, sigma_c = 8, 1e6
+    strengths = (jnp.array([sigma_c]), INF, jnp.array([0.0]))
+    hard = smooth = jnp.ones((1, n_el), bool)
+    damage = jnp.zeros((1, n_el))
+    for a in np.linspace(0.0, 9.6 * sigma_c / (E_STAR / (2 * R) * R), 200):
+        _, _, _, (_, _, m_hard), (hard, mode_hard, _, _), _ = _interface(
+            n_el, (0.0, 0.0), 0.0, a, hard, strengths=strengths)
+        _, _, _, (_, _, m_smooth), (smooth, mode_smooth, _, damage), _ = _interface(
+            n_el, (0.0, 0.0), 0.0, a, smooth, strengths=strengths, damage=damage,
+            window=1e-9)
+        assert np.array_equal(hard, smooth) and np.array_equal(mode_hard, mode_smooth)
+        assert float(m_smooth[0]) == pytest.approx(float(m_hard[0]), rel=1e-6, abs=1e-12)
+    assert int(hard.sum()) == n_el // 2  # the opening side broke
+
+
+def test_smooth_element_softens_within_the_window_and_keeps_its_damage():
+    """One element pulled open: it carries at most sigma_c A (1 + w^2 / 12) and nothing
+    once the bonded stress passes sigma_c (1 + w); its damage never falls, and broken it
+    carries compression only (k_n delta A) and releases its bonded energy."""
+    w, sigma_c = 0.05, 1e6
+    k_n = E_STAR / (2 * R)
+    area = 2 * R * T
+    strengths = (jnp.array([sigma_c]), INF, jnp.array([0.0]))
+    bonded, damage = jnp.ones((1, 1), bool), jnp.zeros((1, 1))
+    openings = sigma_c / k_n * np.linspace(0.0, 1.2 * (1 + w), 1201)
+    forces, damages, released = [], [], 0.0
+    for g in np.concatenate([openings, openings[::-1][:600]]):
+        _, _, _, (fn, _, _), (bonded, mode, _, damage), (_, rel, _) = _interface(
+            1, (g, 0.0), bonded=bonded, strengths=strengths, damage=damage, window=w)
+        forces.append(float(fn[0]) / area)
+        damages.append(float(damage[0, 0]))
+        released += float(rel[0])
+    forces, damages = np.array(forces), np.array(damages)
+    assert np.all(np.diff(damages) >= 0) and damages[-1] == 1.0 and not bool(bonded[0, 0])
+    assert sigma_c < forces.max() <= sigma_c * (1 + w**2 / 12) * (1 + 1e-9)
+    loading = slice(0, len(openings))
+    assert np.all(forces[loading][openings > (1 + w) * sigma_c / k_n] == 0.0)
+    # the released energy: the bonded energy lost as D rose, sum (1/2 k_n g^2 A) dD
+    expected = np.sum(0.5 * k_n * openings[1:]**2 * area * np.diff(damages[loading]))
+    assert released == pytest.approx(expected, rel=1e-9)
+    _, _, _, (fn, _, _), _, _ = _interface(1, (-1e-8, 0.0), bonded=bonded,
+                                           strengths=strengths, damage=damage, window=w)
+    assert float(fn[0]) == pytest.approx(-k_n * 1e-8 * area, rel=1e-9)
 
 
 def _three_disc_scene(effect="flat_joints", **solid):
@@ -184,6 +234,12 @@ def test_energy_ledger_closes_over_load_and_unload(jointed):
 def test_only_the_listed_bond_model_is_traced(jointed):
     scopes = traced_scopes(jointed)
     assert "flat_joints" in scopes and "parallel_bonds" not in scopes
+    assert "smooth_breakage" not in scopes and jointed.state.bonds.flat_joint.damage is None
+    sc = _three_disc_scene()
+    smooth = prepare(sc.replace(bonding=dataclasses.replace(sc.bonding, breakage="smooth")))
+    assert "smooth_breakage" in traced_scopes(smooth)
+    fj = smooth.state.bonds.flat_joint
+    assert fj.damage.shape == fj.draw.shape and smooth.state.bonds.damage is None
     bonded = prepare(_three_disc_scene("parallel_bonds"))
     assert bonded.state.bonds.flat_joint is None
     scopes = traced_scopes(bonded)

@@ -114,6 +114,11 @@ def _dyad(a, b):
     return a[..., :, None] * b[..., None, :]
 
 
+def _damage_increment(model: DiscModel) -> float:
+    """dt / t_D, the cap on a smooth bond's damage increment per step (1: none)."""
+    return min(1.0, model.dt / model.breakage_time) if model.breakage_time > 0 else 1.0
+
+
 def _bond_terms(model: DiscModel, state, params, with_stress):
     b = state.bonds
     P = params
@@ -149,7 +154,7 @@ def _bond_terms(model: DiscModel, state, params, with_stress):
         with jax.named_scope("smooth_breakage"):
             damage, mode = brk.smooth_damage(
                 sigma, tau, t_str, s_str, b.damage, model.breakage_window,
-                min(1.0, model.dt / model.breakage_time) if model.breakage_time > 0 else 1.0)
+                _damage_increment(model))
             intact, keep = damage < 1.0, 1.0 - damage
             released = energy * (damage - b.damage)  # U_0 dD
     else:
@@ -188,9 +193,15 @@ def _flat_joint_terms(model: DiscModel, state, params, deform, ri, rj, with_stre
         P.flat_joint_friction_angle[m])
     stiff = flat_joint_stiffness(P.flat_joint_modulus[m], P.flat_joint_stiffness_ratio[m],
                                  ri, rj)
-    force_i, ti, tj, loads, (bonded, mode, slip), (energy, released, friction) = (
-        flat_joint_forces(stiff, deform, elements, gap0, installed & (fj.mode == brk.INTACT),
-                          fj.slip, fj.shear, P.flat_joint_friction[m], strengths, ri, rj))
+    smooth = model.breakage == "smooth"
+    with jax.named_scope("smooth_breakage" if smooth else "hard_breakage"):
+        force_i, ti, tj, loads, (bonded, mode, slip, damage), (energy, released, friction) = (
+            flat_joint_forces(stiff, deform, elements, gap0,
+                              installed & (fj.mode == brk.INTACT), fj.slip, fj.shear,
+                              P.flat_joint_friction[m], strengths, ri, rj,
+                              damage=fj.damage if smooth else None,
+                              window=model.breakage_window,
+                              max_increment=_damage_increment(model)))
     intact = jnp.any(bonded, 1)
     breaking = b.intact & ~intact
     # an interface losing its last bonded element: the mode of its elements breaking now
@@ -199,7 +210,7 @@ def _flat_joint_terms(model: DiscModel, state, params, deform, ri, rj, with_stre
         intact=intact, broken_mode=jnp.where(breaking, last, b.broken_mode),
         broken_step=jnp.where(breaking, state.step, b.broken_step),
         flat_joint=fj.replace(mode=jnp.where(fj.mode == brk.INTACT, mode, fj.mode), slip=slip,
-                              shear=deform[1]))
+                              shear=deform[1], damage=damage))
     to_i, to_j = [force_i, ti[:, None]], [-force_i, tj[:, None]]
     if with_stress:
         n = deform[3]

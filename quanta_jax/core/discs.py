@@ -36,13 +36,15 @@ class FlatJointState:
     against the material's bonded and gapped fractions (so those stay parameters);
     ``mode`` (B, N) why an element broke (0 not broken, 1 tension, 2 shear), ``slip``
     (B, N) the slip offset s_e of unbonded elements [m], ``shear`` (B,) the interface's
-    shear displacement u_s at the last update [m] (for the friction loss).
+    shear displacement u_s at the last update [m] (for the friction loss); ``damage``
+    (B, N) in [0, 1] with smooth breakage (None with the hard criterion).
     """
 
     draw: jnp.ndarray
     mode: jnp.ndarray
     slip: jnp.ndarray
     shear: jnp.ndarray
+    damage: Optional[jnp.ndarray] = None
 
 
 @pytree_dataclass

@@ -84,13 +84,16 @@ def initial_disc_state(scene: Scene, discs: dict, bonds: np.ndarray, dtype) -> D
         z_shear=jnp.asarray(rng.standard_normal(nb), dtype),
         intact=jnp.ones(nb, bool), broken_mode=jnp.zeros(nb, jnp.int32),
         broken_step=jnp.full(nb, -1, jnp.int32),
-        damage=jnp.zeros(nb, dtype) if scene.bonding.breakage == "smooth" else None)
+        damage=(jnp.zeros(nb, dtype) if scene.bonding.breakage == "smooth"
+                and "flat_joints" not in scene.effects else None))
     if "flat_joints" in scene.effects:  # drawn after the strengths: those stay as they were
         n_el = flat_joint_elements(scene)
         bond_state = bond_state.replace(flat_joint=FlatJointState(
             draw=jnp.asarray(rng.random((nb, n_el)), dtype),
             mode=jnp.zeros((nb, n_el), jnp.int32), slip=jnp.zeros((nb, n_el), dtype),
-            shear=jnp.zeros(nb, dtype)))
+            shear=jnp.zeros(nb, dtype),
+            damage=(jnp.zeros((nb, n_el), dtype) if scene.bonding.breakage == "smooth"
+                    else None)))
     zero = jnp.zeros((), dtype)
     # r0 in the run dtype first, so that bond rest vectors d0 = r0_j - r0_i are exact in it
     r0 = jnp.asarray(pos, dtype)
@@ -161,6 +164,10 @@ def disc_frame_fields(model: DiscModel, state, nbrs, params) -> dict:
                 b.material], params.flat_joint_gapped_fraction[b.material],
                 params.flat_joint_gap[b.material])[0] & (b.flat_joint.mode == 0)
             out["bond_bonded_fraction"] = jnp.mean(bonded, 1)
+            if b.flat_joint.damage is not None:  # mean damage of its installed bonds
+                installed = (b.flat_joint.damage > 0.0) | bonded
+                out["bond_damage"] = (jnp.sum(b.flat_joint.damage, 1)
+                                      / jnp.maximum(jnp.sum(installed, 1), 1))
         if b.damage is not None:
             out["bond_damage"] = b.damage
     if state.walls is not None:

@@ -38,7 +38,10 @@ KINDS = ("uniaxial", "brazilian")
 # measured (benchmarks/strength_gradients.py): without contact dashpots, the disc-scale
 # vibrations make the peak rough in the strengths (AD off FD by up to 40 %); with them and
 # a damage-rate limit of 20 steps, AD and FD agree within a few per cent
-BREAKAGE_STEPS = 20.0
+# (parallel bonds); flat joints take 5: their elements break in cascades, and a limit of 20
+# steps held each back long enough to raise the small specimen's smooth UCS 5 % above the
+# hard one (5 steps: 1.7 %)
+BREAKAGE_STEPS = {"parallel_bonds": 20.0, "flat_joints": 5.0}
 CONTACT_DAMPING = 0.5
 # tiny genesis specimens (~50 discs, R 0.6-1 mm) and a loading that carries them past the
 # peak (uniaxial near step 1900, Brazilian near 2900 of 3000 with Lac du Bonnet
@@ -66,15 +69,16 @@ class StrengthTest:
 
 def _strength_scene(positions, radii, solid: Solid, kind: str, viscous_damping: float,
                     breakage: str, breakage_window: float, contact_damping: float,
-                    precision: str, speed: float = 0.0, breakage_time: float = 0.0,
-                    dt: float | None = None):
+                    precision: str, bond_model: str, speed: float = 0.0,
+                    breakage_time: float = 0.0, dt: float | None = None):
     solid = dataclasses.replace(solid, normal_damping=contact_damping,
                                 shear_damping=contact_damping)
     dashpots = ("contact_dashpots",) if contact_damping > 0 else ()
-    loading = Loading(platen_speed=speed, local_damping=0.0, precision=precision)
+    loading = Loading(platen_speed=speed, local_damping=0.0, precision=precision,
+                      bond_model=bond_model)
     scene = platen_scene(positions, radii, solid, loading, f"{kind}_strength")
     return scene.replace(
-        effects=("parallel_bonds", "linear_contact", "wall_contacts", "viscous_damping")
+        effects=(bond_model, "linear_contact", "wall_contacts", "viscous_damping")
         + dashpots,
         local_damping=0.0, viscous_damping=viscous_damping,
         bonding=dataclasses.replace(scene.bonding, breakage=breakage,
@@ -104,22 +108,27 @@ def _platen_speed(radii, dt: float, strain_per_step: float, height: float) -> fl
 def strength_test(positions, radii, solid: Solid, kind: str, n_steps: int,
                   strain_per_step: float, viscous_damping: float, breakage: str = "smooth",
                   breakage_window: float = SMOOTH_BREAKAGE_WINDOW,
-                  breakage_steps: float = BREAKAGE_STEPS,
+                  breakage_steps: float | None = None,
                   contact_damping: float = CONTACT_DAMPING,
-                  precision: str = "float64", dt: float | None = None) -> StrengthTest:
+                  precision: str = "float64", dt: float | None = None,
+                  bond_model: str = "parallel_bonds") -> StrengthTest:
     """The platen test of ``kind`` ('uniaxial': rectangle; 'brazilian': disc) on the given
     specimen: the platens close by ``strain_per_step`` (= 2 v dt / H) each time step (so
     the resolution of the loading in steps does not depend on dt), viscous damping
     c = ``viscous_damping`` [1/s], the given breakage (``breakage_steps``: the damage-rate
-    limit t_D in time steps, 0 for none); ``contact_damping`` > 0 adds contact dashpots of
+    limit t_D in time steps, 0 for none; default ``BREAKAGE_STEPS[bond_model]``);
+    ``contact_damping`` > 0 adds contact dashpots of
     that critical-damping ratio (normal and shear), which damp the disc-scale vibrations
     that mass-proportional damping leaves.  ``dt``: a time step below the critical one
-    (default: the scene's own)."""
+    (default: the scene's own).  ``bond_model``: 'parallel_bonds' or 'flat_joints' (the
+    strengths then are the flat joints' sigma_c and c)."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
     positions, radii = np.asarray(positions, float), np.asarray(radii, float)
+    if breakage_steps is None:
+        breakage_steps = BREAKAGE_STEPS[bond_model]
     common = (solid, kind, viscous_damping, breakage, breakage_window, contact_damping,
-              precision)
+              precision, bond_model)
     scene_dt = dt
     if dt is None:  # the time step does not depend on the platen speed
         dt = disc_time_step(_strength_scene(positions, radii, *common))
@@ -156,7 +165,8 @@ def ensemble_strength_test(specimens, solid: Solid, kind: str, n_steps: int,
     common = (solid, kind, viscous_damping, options.get("breakage", "smooth"),
               options.get("breakage_window", SMOOTH_BREAKAGE_WINDOW),
               options.get("contact_damping", CONTACT_DAMPING),
-              options.get("precision", "float64"))
+              options.get("precision", "float64"),
+              options.get("bond_model", "parallel_bonds"))
     dt = common_time_step([disc_time_step(_strength_scene(np.asarray(sp.positions, float),
                                                           np.asarray(sp.radii, float),
                                                           *common)) for sp in specimens])
@@ -168,12 +178,13 @@ def ensemble_strength_test(specimens, solid: Solid, kind: str, n_steps: int,
 
 
 def small_strength_test(kind: str, solid: Solid, breakage: str = "smooth",
-                        n_steps: int = 3000) -> StrengthTest:
+                        n_steps: int = 3000, **options) -> StrengthTest:
     """:func:`strength_test` on the cached ``SMALL_SPECIMENS[kind]`` with
-    ``SMALL_LOADING`` (``n_steps`` overridable)."""
+    ``SMALL_LOADING`` (``n_steps`` overridable; ``options``: its other keywords)."""
     sp = cached_genesis(SMALL_SPECIMENS[kind])
     load = SMALL_LOADING | {"n_steps": n_steps}
-    return strength_test(sp.positions, sp.radii, solid, kind, breakage=breakage, **load)
+    return strength_test(sp.positions, sp.radii, solid, kind, breakage=breakage,
+                         **load, **options)
 
 
 def _peak_rollout(sim, n_steps: int, checkpoint: str, temperature: float):
@@ -268,20 +279,27 @@ def stress_history(test: StrengthTest, params=None) -> dict:
 
     def observe(s, nbrs, p):
         b = s.bonds
+        fj = b.flat_joint
+        damage = (b.damage if b.damage is not None
+                  else fj.damage if fj is not None and fj.damage is not None else ~b.intact)
         return {"stress": test.scale * platen_load(s.walls), "broken": jnp.sum(~b.intact),
-                "damage": jnp.sum(b.damage if b.damage is not None else ~b.intact)}
+                "damage": jnp.sum(damage)}
 
     _, _, rec = rollout(dataclasses.replace(sim, params=params), test.n_steps, observe,
                         state, sim.nbrs)
     return rec
 
 
-def with_strengths(params, tensile=None, shear=None, material: int = 0):
-    """``params`` with the mean tensile / shear (cohesion) bond strength of ``material``
-    replaced (arrays or tracers: the arguments one differentiates in)."""
-    if tensile is not None:
-        params = params.replace(tensile_strength=params.tensile_strength.at[material].set(
-            tensile))
-    if shear is not None:
-        params = params.replace(shear_strength=params.shear_strength.at[material].set(shear))
+STRENGTH_LEAVES = {"parallel_bonds": ("tensile_strength", "shear_strength"),
+                   "flat_joints": ("flat_joint_tensile_strength", "flat_joint_cohesion")}
+
+
+def with_strengths(params, tensile=None, shear=None, material: int = 0,
+                   bond_model: str = "parallel_bonds"):
+    """``params`` with the mean tensile / shear (cohesion) strength of ``material``'s
+    bonds (``bond_model``'s: parallel bonds or flat joints) replaced (arrays or tracers:
+    the arguments one differentiates in)."""
+    for name, value in zip(STRENGTH_LEAVES[bond_model], (tensile, shear)):
+        if value is not None:
+            params = params.replace(**{name: getattr(params, name).at[material].set(value)})
     return params

@@ -175,10 +175,11 @@ class Bonding:
     """Which touching discs are bonded at t = 0: pairs from ``groups`` (all disc groups if
     omitted) whose gap is at most ``gap`` times the smaller radius; how they break:
     ``breakage`` 'hard' (a bond is deleted when a stress reaches its strength) or 'smooth'
-    (parallel bonds soften over the relative stress window ``breakage_window`` above the
-    strength, so the peak load is differentiable in the strengths;
-    ``physics.bpm.breakage``); ``breakage_time`` [s] > 0 rate-limits smooth damage (a bond
-    takes at least that long to break; 0: no limit)."""
+    (parallel bonds and flat-joint elements soften over the relative stress window
+    ``breakage_window`` above the strength, so the peak load is differentiable in the
+    strengths; ``physics.bpm.breakage``, ``physics.bpm.flat_joint``); ``breakage_time``
+    [s] > 0 rate-limits smooth damage (a bond takes at least that long to break; 0: no
+    limit)."""
 
     groups: Optional[tuple] = None
     gap: float = 1e-6

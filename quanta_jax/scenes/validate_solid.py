@@ -283,9 +283,9 @@ def _breakage(scene: Scene, add) -> None:
         return
     if b.breakage != "smooth":
         return
-    if "parallel_bonds" not in scene.effects:
-        add("bonding.breakage", "'smooth' softens parallel bonds: list the effect "
-            "'parallel_bonds' or use breakage = 'hard'.")
+    if not {"parallel_bonds", "flat_joints"} & set(scene.effects):
+        add("bonding.breakage", "'smooth' softens parallel bonds and flat joints: list the "
+            "effect 'parallel_bonds' or 'flat_joints', or use breakage = 'hard'.")
     if not 0 < b.breakage_window <= MAX_BREAKAGE_WINDOW:
         add("bonding.breakage_window", f"must lie in (0, {MAX_BREAKAGE_WINDOW}] (damage "
             f"window width relative to the strength), got {b.breakage_window}.")

@@ -63,11 +63,12 @@ def damage_ramp(x):
 
 def damage_excess(stress, strength, window):
     """(stress - strength) / (window * strength): where a stress sits in the damage window
-    (+inf above a zero strength, which breaks at any positive stress as the hard model)."""
-    positive = strength > 0
-    safe = jnp.where(positive, strength, 1.0)
-    return jnp.where(positive, (stress - strength) / (window * safe),
-                     jnp.where(stress >= 0, jnp.inf, -jnp.inf))
+    (+inf above a zero strength, which breaks at any positive stress as the hard model;
+    -inf below an infinite one, which never breaks)."""
+    finite = (strength > 0) & jnp.isfinite(strength)
+    safe = jnp.where(finite, strength, 1.0)  # no inf / inf, nor its NaN in the gradient
+    return jnp.where(finite, (stress - safe) / (window * safe),
+                     jnp.where((strength <= 0) & (stress >= 0), jnp.inf, -jnp.inf))
 
 
 def smooth_damage(sigma, tau, tensile_strength, shear_strength, damage, window,

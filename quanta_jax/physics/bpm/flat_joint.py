@@ -44,6 +44,18 @@ Loads on the discs, from the energy U = sum_e A_e (sigma_e g_e + tau_e (u_s - s_
 applied as a parallel bond's (``parallel_bond.bond_load_forces``).  A fully broken interface
 under compression still resists rotation: its elements in compression sit at levers x_e.
 
+Smooth breakage (``[bonding] breakage = "smooth"``, ``physics.bpm.breakage``'s damage law
+applied per element): an element with damage D carries
+
+    sigma_e = (1 - D) k_n g_e + D k_n min(g_e, 0),
+    tau_e   = (1 - D) k_s u_s + D tau_f,   tau_f = k_s (u_s - s_e) clipped to the Coulomb limit,
+
+its bonded part softening into its frictional part; D = max(D_old, h(x_t), h(x_s)) from the
+bonded part's stresses against sigma_c and c - sigma_e tan(phi_b) (window w, damage-rate
+limit dt / t_D), and the element is broken once D = 1.  Its energy is
+(1 - D) U_bonded + D U_unbonded, the breakage release (U_bonded - U_unbonded) dD, the
+friction loss D times the frictional part's.  w -> 0 is the hard criterion.
+
 Installation (PFC's bonded / gapped / slit types): element e is bonded when its uniform draw
 is below the bonded fraction phi_B, gapped (unbonded, g0_e = g0) when below phi_B + phi_G,
 else a slit (unbonded, g0_e = 0).  Differences from PFC: PFC assigns the type per contact
@@ -56,7 +68,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from quanta_jax.physics.bpm.breakage import breakage, frictional_shear_strength
+from quanta_jax.physics.bpm.breakage import breakage, frictional_shear_strength, smooth_damage
 from quanta_jax.physics.bpm.parallel_bond import bond_load_forces
 
 
@@ -82,42 +94,57 @@ def installed_elements(draw, bonded_fraction, gapped_fraction, gap):
 
 
 def flat_joint_forces(stiffness, deformation, elements, gap0, bonded, slip, shear_old,
-                      friction, strengths, radius_i, radius_j):
+                      friction, strengths, radius_i, radius_j, damage=None,
+                      window: float = 0.0, max_increment: float = 1.0):
     """One interface update.
 
     ``stiffness`` (k_n, k_s) (B,); ``deformation`` from ``bond_deformation``; ``elements``
     (x_e, A_e) from :func:`interface_elements`; ``gap0`` (B, N) installation gaps; ``bonded``
     (B, N) elements still bonded; ``slip`` (B, N) slip offsets s_e; ``shear_old`` (B,) u_s of
     the last update; ``friction`` mu (B,); ``strengths`` (sigma_c, c, phi_b) (B,).
-    Returns ``(force_i, torque_i, torque_j, (F_n, F_s, M), (bonded, mode, slip),
+    ``damage`` (B, N): smooth breakage (module docstring) with relative ``window`` w and
+    damage-rate cap ``max_increment`` = dt / t_D; None: the hard criterion.
+    Returns ``(force_i, torque_i, torque_j, (F_n, F_s, M), (bonded, mode, slip, damage),
     (strain energy, breakage release, friction loss))``: per-element state after the update
-    (mode TENSION/SHEAR for elements breaking now, else INTACT) and per-interface energies.
+    (mode TENSION/SHEAR for elements breaking now, else INTACT; damage None when hard,
+    unchanged for elements not bonded) and per-interface energies.
     """
     kn, ks = (k[:, None] for k in stiffness)
     delta_n, delta_s, delta_theta, n, lever = deformation
     x, area = elements
     gap = gap0 + delta_n[:, None] - x * delta_theta[:, None]
     u_s = delta_s[:, None]
+    # a bonded element never slips (its s_e stays 0): its shear is k_s u_s
     sigma_bonded = kn * gap
-    tau_bonded = ks * (u_s - slip)
+    tau_bonded = ks * u_s
     tensile, cohesion, friction_angle = (v[:, None] for v in strengths)
     shear_strength = frictional_shear_strength(cohesion, sigma_bonded, friction_angle)
-    still, mode = breakage(sigma_bonded, jnp.abs(tau_bonded), tensile, shear_strength, bonded)
     # unbonded: contact in compression, Coulomb friction on the elastic shear u_s - s_e
     closed = jnp.minimum(gap, 0.0)
     limit = friction[:, None] * (-kn * closed) / ks
     elastic = jnp.clip(u_s - slip, -limit, limit)
-    new_slip = jnp.where(still, slip, u_s - elastic)
-    sigma = jnp.where(still, sigma_bonded, kn * closed)
-    tau = jnp.where(still, tau_bonded, ks * elastic)
-    u_bonded = 0.5 * area * (kn * gap**2 + ks * (u_s - slip) ** 2)
+    u_bonded = 0.5 * area * (kn * gap**2 + ks * u_s**2)
     u_unbonded = 0.5 * area * (kn * closed**2 + ks * elastic**2)
     elastic_old = shear_old[:, None] - slip
-    friction_loss = jnp.where(bonded, 0.0,
-                              0.5 * area * ks * (elastic_old + elastic) * (new_slip - slip))
-    released = jnp.where(bonded & ~still, u_bonded - u_unbonded, 0.0)
+    if damage is None:
+        still, mode = breakage(sigma_bonded, jnp.abs(tau_bonded), tensile, shear_strength,
+                               bonded)
+        new_damage, keep, frictional = None, still.astype(gap.dtype), (~bonded).astype(gap.dtype)
+        released = jnp.where(bonded & ~still, u_bonded - u_unbonded, 0.0)
+    else:
+        old = jnp.where(bonded, damage, 1.0)
+        new_damage, mode = smooth_damage(sigma_bonded, jnp.abs(tau_bonded), tensile,
+                                         shear_strength, old, window, max_increment)
+        still = new_damage < 1.0
+        keep, frictional = 1.0 - new_damage, new_damage
+        released = (u_bonded - u_unbonded) * (new_damage - old)
+        new_damage = jnp.where(bonded, new_damage, damage)  # only bonds carry damage
+    new_slip = jnp.where(keep == 1.0, slip, u_s - elastic)
+    sigma = keep * sigma_bonded + (1.0 - keep) * kn * closed
+    tau = keep * tau_bonded + (1.0 - keep) * ks * elastic
+    friction_loss = frictional * 0.5 * area * ks * (elastic_old + elastic) * (new_slip - slip)
     loads = (jnp.sum(sigma * area, 1), jnp.sum(tau * area, 1), -jnp.sum(x * sigma * area, 1))
     force_i, torque_i, torque_j = bond_load_forces(loads, n, lever, radius_i, radius_j)
-    energy = jnp.where(still, u_bonded, u_unbonded)
-    return (force_i, torque_i, torque_j, loads, (still, mode, new_slip),
+    energy = keep * u_bonded + (1.0 - keep) * u_unbonded
+    return (force_i, torque_i, torque_j, loads, (still, mode, new_slip, new_damage),
             (jnp.sum(energy, 1), jnp.sum(released, 1), jnp.sum(friction_loss, 1)))
