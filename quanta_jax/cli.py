@@ -5,6 +5,15 @@ import argparse
 import sys
 from pathlib import Path
 
+# the keys of quanta_jax.validation.VALIDATIONS (named here so that the help text does not
+# import JAX; tests/test_run_io_cli.py checks that the two agree)
+VALIDATION_NAMES = (
+    "poiseuille", "poiseuille_quanta", "hydrostatic", "sod", "cavity", "cavity_re1",
+    "cantilever", "impact", "energy", "compression", "brazilian", "biaxial",
+    "biaxial_flat_joints", "lac_du_bonnet", "lac_du_bonnet_flat_joints", "loading_rate",
+    "lock_exchange", "dam_break", "coupling", "gas_cylinder", "viscous_cylinder",
+    "wide_cylinder", "floating")
+
 
 def _run(args):
     from quanta_jax.driver.guards import InstabilityError
@@ -94,14 +103,22 @@ def _plot(args):
 
 def _validate(args):
     from quanta_jax.validation import VALIDATIONS
+    from quanta_jax.validation.summary import run_validations, summary_table
 
-    if args.name not in VALIDATIONS:
-        print(f"error: no validation {args.name!r}; known: {', '.join(VALIDATIONS)}",
-              file=sys.stderr)
+    names = list(VALIDATIONS) if args.all else args.names
+    unknown = [n for n in names if n not in VALIDATIONS]
+    if not names or unknown:
+        what = f"no validation {unknown[0]!r}" if unknown else "name a validation or --all"
+        print(f"error: {what}; known: {', '.join(VALIDATIONS)}", file=sys.stderr)
         return 2
-    kw = {"precision": args.precision} if args.precision else {}
-    ok = VALIDATIONS[args.name](tier=args.tier, **kw)
-    return 0 if ok else 1
+    if len(names) == 1 and not args.summary:
+        kw = {"precision": args.precision} if args.precision else {}
+        return 0 if VALIDATIONS[names[0]](tier=args.tier, **kw) else 1
+    records = run_validations(VALIDATIONS, names, args.tier, args.precision, args.summary)
+    print(summary_table(records))
+    if args.summary:
+        print(f"wrote {args.summary}")
+    return 0 if all(r.result == "met" for r in records) else 1
 
 
 def _calibrate(args):
@@ -159,11 +176,13 @@ def main(argv=None) -> int:
     pl.add_argument("--animate", action="store_true", help="every frame as an animated GIF")
     pl.set_defaults(fn=_plot)
 
-    v = sub.add_parser("validate", help="run a validation against analytical/published values")
-    v.add_argument("name", help="poiseuille, poiseuille_quanta, hydrostatic, cavity, "
-                   "cavity_re1, lock_exchange, dam_break, sod, cantilever, impact, energy, "
-                   "compression, brazilian, biaxial, biaxial_flat_joints, lac_du_bonnet, "
-                   "lac_du_bonnet_flat_joints")
+    v = sub.add_parser("validate", help="run validations against analytical/published values")
+    v.add_argument("names", nargs="*", metavar="NAME",
+                   help="one or more of: " + ", ".join(VALIDATION_NAMES))
+    v.add_argument("--all", action="store_true", help="run every validation")
+    v.add_argument("--summary", metavar="PATH",
+                   help="write one Markdown table of the runs (goal lines, result, wall "
+                   "time, figures) to PATH, updated after each")
     v.add_argument("--tier", choices=["coarse", "full", "study"], default="full",
                    help="coarse: fast check; full: the stated resolution; study: cost table")
     v.add_argument("--precision", choices=["float32", "float64"],

@@ -192,3 +192,43 @@ def test_coupled_run_file_indexes_the_particles_and_the_discs_for_paraview(tmp_p
     assert index.count('CollectionType="Spatial"') == 2  # t = 0 and 0.04 s
     assert 'NumberOfElements="1"' in index and "/frames/000001/disc_r<" in index
     assert f'NumberOfElements="{res.simulation.state.n}"' in index
+
+
+def test_validation_names_in_the_help_are_the_validations():
+    from quanta_jax.cli import VALIDATION_NAMES
+    from quanta_jax.validation import VALIDATIONS
+
+    assert tuple(VALIDATIONS) == VALIDATION_NAMES
+
+
+def test_validate_summary_records_goals_results_figures_and_errors(tmp_path, capsys):
+    """``quanta validate A B --summary PATH``: one row per validation with its goal lines,
+    result, wall time and figures; a validation that raises is an error row, the others
+    still run, and the exit code says not all met."""
+    from quanta_jax.validation.summary import run_validations, summary_table
+
+    def passing(tier, precision="float64"):
+        print("some table")
+        print(f"figure: out/a_{tier}.png")
+        print("goal: error <= 1 %: met")
+        return True
+
+    def failing(tier):
+        print("  goal mean |error| <= 0.03 U: MISSED (0.041)")
+        return False
+
+    def broken(tier):
+        raise ValueError("no specimen")
+
+    path = tmp_path / "summary.md"
+    records = run_validations({"a": passing, "b": broken, "c": failing}, ["a", "b", "c"],
+                              "coarse", None, str(path))
+    assert [r.result for r in records] == ["met", "error", "MISSED"]
+    table = path.read_text()
+    assert table == summary_table(records)
+    row_a, row_b, row_c = table.splitlines()[2:5]
+    assert "goal: error <= 1 %: met" in row_a and "[a_coarse.png](out/a_coarse.png)" in row_a
+    assert "ValueError: no specimen" in row_b and "| error |" in row_b
+    assert "0.041" in row_c and "| MISSED |" in row_c
+    assert "1 of 3 met." in table
+    assert "some table" in capsys.readouterr().out  # the validations' output is echoed

@@ -19,6 +19,7 @@ from quanta_jax.validation.lac_du_bonnet import (
     validate_lac_du_bonnet,
     validate_lac_du_bonnet_flat_joints,
 )
+from quanta_jax.validation.loading_rate import validate_loading_rate
 from quanta_jax.validation.lock_exchange import validate_lock_exchange
 from quanta_jax.validation.poiseuille import validate_poiseuille, validate_poiseuille_quanta
 from quanta_jax.validation.sod import validate_sod
@@ -43,6 +44,7 @@ VALIDATIONS = {
     "biaxial_flat_joints": validate_biaxial_flat_joints,
     "lac_du_bonnet": validate_lac_du_bonnet,
     "lac_du_bonnet_flat_joints": validate_lac_du_bonnet_flat_joints,
+    "loading_rate": validate_loading_rate,
     "lock_exchange": validate_lock_exchange,
     "dam_break": validate_dam_break,
     "coupling": validate_coupling,
