@@ -35,7 +35,7 @@ def _run(args):
                      + ([f"--t-end {args.t_end:g}"] if args.t_end is not None else [])
                      + [f"--resume {out}"])
     try:
-        run(scene, out=out, progress=not args.no_progress, keep_frames=False,
+        run(scene, out=out, progress=False if args.no_progress else None, keep_frames=False,
             overwrite=args.overwrite, resume=bool(args.resume),
             max_memory=None if args.max_memory is None else args.max_memory * 2**30)
     except InstabilityError as err:
@@ -150,7 +150,8 @@ def main(argv=None) -> int:
                    help="replace an earlier run's --out file instead of moving it aside")
     r.add_argument("--precision", choices=["float32", "float64"], help="override precision")
     r.add_argument("--t-end", type=float, help="override the end time [s]")
-    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (none is drawn anyway when stderr is not a terminal)")
     r.add_argument("--resume", metavar="RUN.h5",
                    help="continue the stopped run in this file from its last checkpoint "
                    "(give the scene and options it was started with)")

@@ -285,7 +285,8 @@ def test_flat_joints_lower_the_tensile_to_compressive_strength_ratio():
 def test_lac_du_bonnet_flat_joints_meet_the_laboratory_granite():
     """The calibrated flat-jointed Lac du Bonnet (``LAC_DU_BONNET_FLAT_JOINTS``) on the
     coarse specimens, float64: E within 2 %, nu within 0.02, UCS within 5 % and Brazilian
-    strength within 10 % of Martin & Chandler's granite (~60 s)."""
+    strength within 10 % of Martin & Chandler's granite, at the quasi-static platen speed
+    (~140 s)."""
     from quanta_jax.validation.lac_du_bonnet import validate_lac_du_bonnet_flat_joints
 
     with jax.enable_x64(True):

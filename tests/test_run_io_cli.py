@@ -28,9 +28,10 @@ def assert_xdmf_matches_h5(xdmf_path, h5_path) -> list:
     return [g.get("Name") for g in last.iter("Grid") if g.get("GridType") == "Uniform"]
 
 
-def test_run_writes_hdf5_frames_and_reader_returns_numpy(tmp_path):
+def test_run_writes_hdf5_frames_and_reader_returns_numpy(tmp_path, capsys):
     out = tmp_path / "tank.h5"
-    res = q.run(small_tank(), out=out, progress=False, log=None)
+    res = q.run(small_tank(), out=out, log=None)  # progress by default: only where watched
+    assert capsys.readouterr().err == ""  # stderr is captured here, so no bar is drawn
     d = q.load(out)
     assert d.status == "finished"
     assert d.r.shape == (3, res.simulation.state.n, 2)  # t = 0, 0.1, 0.2

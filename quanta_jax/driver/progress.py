@@ -6,8 +6,16 @@ import sys
 from tqdm.auto import tqdm
 
 
+def watched() -> bool:
+    """Whether a person sees stderr: a terminal, or a Jupyter kernel (tqdm.auto draws a
+    widget there)."""
+    return sys.stderr.isatty() or "ipykernel" in sys.modules
+
+
 class Progress:
-    def __init__(self, total_steps: int, dt: float, enabled: bool = True):
+    def __init__(self, total_steps: int, dt: float, enabled: bool | None = True):
+        """``enabled`` None: :func:`watched`."""
+        enabled = watched() if enabled is None else enabled
         self.bar = tqdm(total=total_steps, unit="step", disable=not enabled, file=sys.stderr,
                         dynamic_ncols=True, smoothing=0.1) if enabled else None
 

@@ -204,14 +204,16 @@ def _stop_on_signals():
             signal.signal(s, handler)
 
 
-def run(scene, out=None, progress: bool = True, keep_frames: bool = True,
+def run(scene, out=None, progress: Optional[bool] = None, keep_frames: bool = True,
         log=print, overwrite: bool = False, max_memory: Optional[float] = None,
         resume: bool = False) -> RunResult:
     """Run ``scene`` (a :class:`Scene`, TOML path, bundled case name, or an already
     prepared :class:`Simulation`) to its end time.
 
     Frames go to the HDF5 file ``out`` (if given) as soon as each is computed, and are kept
-    in memory when ``keep_frames``.  ``out`` is checked and held before any compute
+    in memory when ``keep_frames``.  ``progress``: a progress bar on stderr (default: only
+    where a person watches, a terminal or a notebook, not in a log file or a test).
+    ``out`` is checked and held before any compute
     (``io.hdf5.claim_output``: a folder, an unwritable place or a file another run is
     writing raise :class:`OutputError`; an earlier run's file is moved aside to
     ``NAME.1.h5``, ... unless ``overwrite``).  Raises :class:`InstabilityError` (after

@@ -2,9 +2,10 @@
 (2004, sec. 3.2) parallel-bond micro-parameters, and its Mohr-Coulomb strength envelope.
 
 At each confinement sigma_3 of ``CONFINEMENTS`` (P&C's range, 0.1-30 MPa) the four walls
-install sigma_3, then the platens close at ``PLATEN_SPEED[tier]`` each while the lateral
-walls hold sigma_3 by PFC's stress servo (``lab.virtual_tests.servo_prestep``); the peak
-sigma_1 is the strength.  Least squares sigma_1 = UCS_fit + N_phi sigma_3 gives
+install sigma_3, then the platens close at ``PLATEN_SPEED[tier]`` each (flat joints: at the
+quasi-static ``FLAT_JOINT_PLATEN_SPEED``) while the lateral walls hold sigma_3 by PFC's
+stress servo (``lab.virtual_tests.servo_prestep``); the peak sigma_1 is the strength.
+Least squares sigma_1 = UCS_fit + N_phi sigma_3 gives
 phi = asin((N_phi - 1) / (N_phi + 1)) and c = UCS_fit (1 - sin phi) / (2 cos phi)
 (``lab.virtual_tests.StrengthEnvelope``).
 
@@ -29,6 +30,7 @@ import numpy as np
 
 from quanta_jax.lab.virtual_tests import Loading, plot_envelope, strength_envelope
 from quanta_jax.validation.lac_du_bonnet import (
+    FLAT_JOINT_PLATEN_SPEED,
     LAC_DU_BONNET,
     LAC_DU_BONNET_FLAT_JOINTS,
     PLATEN_SPEED,
@@ -53,8 +55,9 @@ def validate_biaxial(tier: str = "coarse", precision: str = "float64",
     t0 = time.perf_counter()
     solid, label = MATERIALS[bond_model]
     sp = ldb_specimen("rectangle", tier)
-    loading = Loading(platen_speed=PLATEN_SPEED[tier], precision=precision,
-                      bond_model=bond_model)
+    # flat-jointed strengths are quasi-static only at FLAT_JOINT_PLATEN_SPEED
+    speed = FLAT_JOINT_PLATEN_SPEED if bond_model == "flat_joints" else PLATEN_SPEED[tier]
+    loading = Loading(platen_speed=speed, precision=precision, bond_model=bond_model)
     env = strength_envelope(sp.positions, sp.radii, solid, CONFINEMENTS, loading)
     r0 = env.results[0]
     print(f"biaxial compression, Lac du Bonnet ({label}), tier {tier}, "

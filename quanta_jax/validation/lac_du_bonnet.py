@@ -91,13 +91,14 @@ def genesis_study(log=None) -> bool:
 
 
 def specimen_properties(solid: Solid, tier: str, precision: str,
-                        bond_model: str = "parallel_bonds"):
+                        bond_model: str = "parallel_bonds", platen_speed: float | None = None):
     """Uniaxial compression of the rectangle and the Brazilian test of the disc of ``tier``:
     ``(rect, disc, loading, compression result, Brazilian result, {E, nu, UCS, brazilian})``
-    (E secant at 50 % of the peak from the gauge strain)."""
+    (E secant at 50 % of the peak from the gauge strain); platens at ``platen_speed``
+    (default ``PLATEN_SPEED[tier]``)."""
     rect = ldb_specimen("rectangle", tier)
     disc = ldb_specimen("disc", tier)
-    loading = Loading(platen_speed=PLATEN_SPEED[tier], precision=precision,
+    loading = Loading(platen_speed=platen_speed or PLATEN_SPEED[tier], precision=precision,
                       bond_model=bond_model)
     uc = uniaxial_compression(rect.positions, rect.radii, solid, loading)
     bz = brazilian(disc.positions, disc.radii, solid,
@@ -139,17 +140,22 @@ def validate_lac_du_bonnet(tier: str = "coarse", precision: str = "float64") -> 
 
 
 # Flat-jointed Lac du Bonnet (``Loading(bond_model="flat_joints")``), calibrated by hand on
-# the coarse specimens (float64) to LAB within FLAT_JOINT_TOLERANCE: 8 elements per interface
-# and a cohesion far above the tensile strength set BTS/UCS (~0.05), then E ~ E*,
-# nu ~ kappa and BTS ~ sigma_c (the sweep: docs/rock-materials.md#flat-joints); strengths
-# normal, std 20 % of the mean.
+# the coarse specimens (float64) at the quasi-static FLAT_JOINT_PLATEN_SPEED to LAB within
+# FLAT_JOINT_TOLERANCE: 8 elements per interface, 60 % bonded, a cohesion far above the
+# tensile strength and a radius multiplier lambda = 1.3 set BTS/UCS (~0.048), then
+# E ~ E* (at fixed strengths), nu ~ kappa, and UCS and BTS ~ the strengths together (at
+# fixed stiffness: quasi-static homogeneity); strengths normal, std 20 % of the mean
+# (docs/rock-materials.md#flat-joints)
 LAC_DU_BONNET_FLAT_JOINTS = dataclasses.replace(
-    LAC_DU_BONNET, name="lac_du_bonnet_flat_joints", contact_modulus=92.6e9,
-    flat_joint_elements=8, flat_joint_modulus=92.6e9, flat_joint_stiffness_ratio=1.65,
-    flat_joint_radius_multiplier=1.0, flat_joint_tensile_strength=46e6,
-    flat_joint_tensile_strength_std=9.2e6, flat_joint_cohesion=800e6,
-    flat_joint_cohesion_std=160e6, flat_joint_friction_angle=0.0, flat_joint_friction=0.9,
+    LAC_DU_BONNET, name="lac_du_bonnet_flat_joints", contact_modulus=72e9,
+    flat_joint_elements=8, flat_joint_modulus=72e9, flat_joint_stiffness_ratio=1.65,
+    flat_joint_radius_multiplier=1.3, flat_joint_tensile_strength=37.5e6,
+    flat_joint_tensile_strength_std=7.5e6, flat_joint_cohesion=653e6,
+    flat_joint_cohesion_std=130.6e6, flat_joint_friction_angle=0.0, flat_joint_friction=0.9,
     flat_joint_bonded_fraction=0.6, flat_joint_gapped_fraction=0.0)
+# m/s per platen: flat-jointed strengths settle only at or below it (UCS at 0.2 m/s is 71 %
+# above its quasi-static value; `quanta validate loading_rate`)
+FLAT_JOINT_PLATEN_SPEED = 0.025
 # the materials of the strength-gradient checks on lab.strength's small specimens
 # (tests/test_differentiable_strength.py, benchmarks/strength_gradients.py): parallel bonds
 # with a lower shear strength and flat joints with a lower cohesion and element friction,
@@ -167,13 +173,15 @@ FLAT_JOINT_TOLERANCE = {"E": 0.02, "nu": 0.02, "UCS": 0.05, "brazilian": 0.10}
 def validate_lac_du_bonnet_flat_joints(tier: str = "coarse", precision: str = "float64") -> bool:
     """Goal: the flat-jointed material meets the laboratory E, nu, UCS and Brazilian strength
     within ``FLAT_JOINT_TOLERANCE`` (calibrated at ``tier='coarse'``; other tiers show the
-    resolution dependence).  The parallel-bond material runs beside it for its BTS/UCS."""
+    resolution dependence), both tests at the quasi-static ``FLAT_JOINT_PLATEN_SPEED``.
+    The parallel-bond material runs beside it at the same speed for its BTS/UCS."""
     t0 = time.perf_counter()
     rect, disc, loading, uc, bz, fj = specimen_properties(
-        LAC_DU_BONNET_FLAT_JOINTS, tier, precision, "flat_joints")
-    *_, pb = specimen_properties(LAC_DU_BONNET, tier, precision)
+        LAC_DU_BONNET_FLAT_JOINTS, tier, precision, "flat_joints", FLAT_JOINT_PLATEN_SPEED)
+    *_, pb = specimen_properties(LAC_DU_BONNET, tier, precision,
+                                 platen_speed=FLAT_JOINT_PLATEN_SPEED)
     print(f"Lac du Bonnet, flat joints vs parallel bonds, tier {tier}, {precision}, platens "
-          f"{PLATEN_SPEED[tier]} m/s, local damping {loading.local_damping}")
+          f"{loading.platen_speed} m/s, local damping {loading.local_damping}")
     print(genesis_line(rect))
     print(genesis_line(disc))
     print(f"  flat joints: compression {uc.info['steps']} steps {uc.info['wall_time_s']:.1f} s, "

@@ -12,10 +12,15 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from pathlib import Path
 
-from quanta_jax.lab.virtual_tests import Loading, brazilian, uniaxial_compression
-from quanta_jax.validation.figures import values_vs_time
-from quanta_jax.validation.lac_du_bonnet import (
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from quanta_jax.lab.virtual_tests import Loading, brazilian, uniaxial_compression  # noqa: E402
+from quanta_jax.validation.lac_du_bonnet import (  # noqa: E402
     LAC_DU_BONNET,
     LAC_DU_BONNET_FLAT_JOINTS,
     genesis_line,
@@ -23,7 +28,8 @@ from quanta_jax.validation.lac_du_bonnet import (
 )
 
 RATE_TOLERANCE = 0.03  # relative difference of UCS / BTS between the two slowest speeds
-SPEEDS = {"coarse": (0.1, 0.05), "full": (0.2, 0.1, 0.05, 0.025, 0.0125)}  # m/s per platen
+# m/s per platen; coarse: the goal's two speeds only, full: the whole table
+SPEEDS = {"coarse": (0.025, 0.0125), "full": (0.2, 0.1, 0.05, 0.025, 0.0125)}
 MATERIALS = {"parallel_bonds": LAC_DU_BONNET, "flat_joints": LAC_DU_BONNET_FLAT_JOINTS}
 
 
@@ -64,14 +70,33 @@ def validate_loading_rate(tier: str = "full", precision: str = "float64") -> boo
             print(f"  {model} {name}: {rows[-2][0]:g} vs {slowest[0]:g} m/s differ by "
                   f"{100 * abs(a / b - 1):.1f} % ({'met' if met else 'MISSED'}); against the "
                   f"slowest: {over}")
-            panels[f"{model} {name} [MPa]"] = [
-                (f"{v:g} m/s", uc.info["wall_time_s"] + bz.info["wall_time_s"],
-                 value(uc, bz) / 1e6) for v, uc, bz in rows]
-    figure = values_vs_time(panels, f"out/loading_rate_{tier}_{precision}.png",
-                            "UCS and Brazilian strength vs platen speed (labels) and "
-                            "test wall time")
+            panels.setdefault(name, {})[model] = [(v, value(uc, bz) / b - 1)
+                                                  for v, uc, bz in rows]
+    figure = _figure(panels, f"out/loading_rate_{tier}_{precision}.png")
     print("figure:", figure)
     print(f"wall time {time.perf_counter() - t0:.1f} s")
     print(f"goal: UCS and BTS at the two slowest speeds within {100 * RATE_TOLERANCE:g} %, "
           "both materials:", "met" if ok else "MISSED")
     return ok
+
+
+def _figure(panels: dict, path) -> Path:
+    """Each property against the platen speed, relative to its value at the slowest."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.0 * len(panels), 3.6), dpi=120)
+    for ax, (name, by_model) in zip(axes, panels.items()):
+        for model, points in by_model.items():
+            ax.semilogx([v for v, _ in points], [100 * e for _, e in points], "o-",
+                        label=model.replace("_", " "))
+        ax.axhspan(-100 * RATE_TOLERANCE, 100 * RATE_TOLERANCE, color="0.9")
+        ax.set_xlabel("platen speed [m/s]")
+        ax.set_ylabel(f"{name} / {name} at the slowest - 1 [%]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("quasi-static platen tests: strength against loading rate (Lac du Bonnet, "
+                 "local damping 0.7)")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
