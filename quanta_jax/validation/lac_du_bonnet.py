@@ -158,13 +158,18 @@ LAC_DU_BONNET_FLAT_JOINTS = dataclasses.replace(
 FLAT_JOINT_PLATEN_SPEED = 0.025
 # the materials of the strength-gradient checks on lab.strength's small specimens
 # (tests/test_differentiable_strength.py, benchmarks/strength_gradients.py): parallel bonds
-# with a lower shear strength and flat joints with a lower cohesion and element friction,
-# so that both failure modes occur before the peak; the flat-jointed small rectangle
-# peaks near step 1700 (run 4000), its disc near 1250 (run 3000)
+# with a lower shear strength, and flat joints (8 elements, lambda = 1, sigma_t 46 +- 9.2
+# MPa) with a low cohesion and element friction, so that both failure modes occur before
+# the peak; the flat-jointed small rectangle peaks near step 1700 (run 4000), its disc
+# near 1250 (run 3000)
 GRADIENT_CHECK_PARALLEL_BONDS = dataclasses.replace(LAC_DU_BONNET, shear_strength=100e6)
 GRADIENT_CHECK_FLAT_JOINTS = dataclasses.replace(
-    LAC_DU_BONNET_FLAT_JOINTS, flat_joint_cohesion=150e6, flat_joint_cohesion_std=30e6,
-    flat_joint_friction=0.4)
+    LAC_DU_BONNET, name="gradient_check_flat_joints", contact_modulus=92.6e9,
+    flat_joint_elements=8, flat_joint_modulus=92.6e9, flat_joint_stiffness_ratio=1.65,
+    flat_joint_radius_multiplier=1.0, flat_joint_tensile_strength=46e6,
+    flat_joint_tensile_strength_std=9.2e6, flat_joint_cohesion=150e6,
+    flat_joint_cohesion_std=30e6, flat_joint_friction_angle=0.0, flat_joint_friction=0.4,
+    flat_joint_bonded_fraction=0.6, flat_joint_gapped_fraction=0.0)
 GRADIENT_CHECK_FLAT_JOINT_STEPS = {"uniaxial": 4000, "brazilian": 3000}
 # relative (nu: absolute) tolerance of each property against LAB
 FLAT_JOINT_TOLERANCE = {"E": 0.02, "nu": 0.02, "UCS": 0.05, "brazilian": 0.10}
