@@ -194,10 +194,23 @@ def _validate_open_boundary(scene: Scene, add) -> None:
 
 def _validate_fluid(scene: Scene, add, P, dummy_walls: bool = False,
                     discs: bool = False) -> None:
-    """The fluid half; ``discs``: the scene it came from has discs (a coupled scene)."""
-    num = scene.numerics
+    """The fluid half; ``discs``: the scene it came from has discs (a coupled scene).  Each
+    part reports what later parts need (geometry checks need a valid dx and domain)."""
+    dx_ok = _validate_fluid_numerics(scene, add, dummy_walls)
+    dom_ok = _validate_domain(scene, add)
+    _validate_materials(scene, add)
+    _validate_fluid_effects(scene, add, dom_ok)
+    positions = _validate_groups(scene, add, dx_ok, dom_ok, dummy_walls, discs)
+    _validate_group_overlaps(scene, add, positions)
+    if dom_ok and dx_ok and scene.numerics.kernel in KERNELS:
+        _validate_periodic_lattice(scene, add)
+    if not P:
+        _validate_fluid_time_step(scene, add)
 
-    # numerics first: geometry checks need dx
+
+def _validate_fluid_numerics(scene: Scene, add, dummy_walls: bool) -> bool:
+    """Kernel, h/dx, CFL, skin, search and dx; whether dx is usable."""
+    num = scene.numerics
     dx_ok = isinstance(num.dx, (int, float)) and num.dx > 0
     if not dx_ok:
         add("numerics.dx", f"particle spacing must be a positive length in metres, got {num.dx!r}.")
@@ -219,7 +232,11 @@ def _validate_fluid(scene: Scene, add, P, dummy_walls: bool = False,
         add("numerics.neighbour_search", f"unknown search {num.neighbour_search!r}: use "
             f"{' or '.join(map(repr, SEARCHES))}.")
 
-    # domain
+    return dx_ok
+
+
+def _validate_domain(scene: Scene, add) -> bool:
+    """The domain's corners and periodic flags; whether they are usable."""
     d = scene.domain
     dom_ok = _is_pair(d.lo) and _is_pair(d.hi)
     if not dom_ok:
@@ -232,7 +249,11 @@ def _validate_fluid(scene: Scene, add, P, dummy_walls: bool = False,
         add("domain.periodic", f"must be two booleans [x, y], got {d.periodic!r}.")
         dom_ok = False
 
-    # materials
+    return dom_ok
+
+
+def _validate_materials(scene: Scene, add) -> None:
+    """Unique names, densities, sound speeds or gas constants, viscosities, EOS."""
     names = [m.name for m in scene.materials]
     if not scene.materials:
         add("materials", "a scene needs at least one material ([[materials]]).")
@@ -262,7 +283,9 @@ def _validate_fluid(scene: Scene, add, P, dummy_walls: bool = False,
         if not m.tait_gamma > 0:
             add(f"{f}.tait_gamma", f"must be > 0, got {m.tait_gamma}.")
 
-    # effects
+
+def _validate_fluid_effects(scene: Scene, add, dom_ok: bool) -> None:
+    """Effects known, listed once, with what they need; the numbers they read."""
     seen = set()
     provided = {p for x in scene.effects if x in EFFECTS for p in EFFECTS[x].provides}
     for i, e in enumerate(scene.effects):
@@ -322,7 +345,14 @@ def _validate_fluid(scene: Scene, add, P, dummy_walls: bool = False,
     if scene.open_boundary is not None and dom_ok:
         _validate_open_boundary(scene, add)
 
-    # groups
+
+def _validate_groups(scene: Scene, add, dx_ok: bool, dom_ok: bool, dummy_walls: bool,
+                     discs: bool) -> list:
+    """Particle groups: kinds, materials, start conditions, boxes on the lattice, inside
+    the domain; ``[(field, positions)]`` of the groups that could be placed."""
+    num, d = scene.numerics, scene.domain
+    names = [m.name for m in scene.materials]
+    gases = [m.name for m in scene.materials if m.eos in GASES]
     gnames = [g.name for g in scene.groups]
     if not scene.groups:
         add("groups", "a scene needs at least one particle group ([[groups]] of fluid/wall "
@@ -426,51 +456,61 @@ def _validate_fluid(scene: Scene, add, P, dummy_walls: bool = False,
                     f"({p[0]:.4g}, {p[1]:.4g})): enlarge domain.lo/hi or move the group.")
         positions.append((f, pts))
 
-    # overlapping groups
+    return positions
+
+
+def _validate_group_overlaps(scene: Scene, add, positions: list) -> None:
+    """No two placed groups share a lattice cell."""
+    dx = scene.numerics.dx
     for a in range(len(positions)):
         for b in range(a + 1, len(positions)):
             (fa, pa), (fb, pb) = positions[a], positions[b]
-            key = lambda p: set(map(tuple, np.floor(p / num.dx).astype(np.int64)))  # noqa: E731
+            key = lambda p: set(map(tuple, np.floor(p / dx).astype(np.int64)))  # noqa: E731
             common = key(pa) & key(pb)
             if common:
                 add(f"{fb}", f"{len(common)} particles coincide with particles of {fa}: "
                     "groups must not overlap.")
 
-    if dom_ok and dx_ok and num.kernel in KERNELS:
-        rc = cutoff(scene)
-        for k in (0, 1):
-            if d.periodic[k]:
-                L = d.hi[k] - d.lo[k]
-                if L < 3 * rc:
-                    add("domain.periodic", f"periodic {'xy'[k]}-length {L:g} m is shorter than "
-                        f"3 kernel cutoffs ({3 * rc:g} m): lengthen the domain.")
-                # one spacing: the lattice must close across the boundary; several: each
-                # group that spans the periodic axis must close its own lattice
-                mixed = any(g.spacing is not None for g in scene.groups)
-                for i, g in enumerate(scene.groups):
-                    sp = g.spacing if g.spacing is not None else num.dx
-                    spans = _is_box(g.box) and g.box[1][k] - g.box[0][k] >= L * (1 - 1e-9)
-                    if (spans or not mixed) and not _multiple(L, sp):
-                        add("domain.hi", f"periodic {'xy'[k]}-length {L:g} m is not a multiple "
-                            f"of the spacing {sp:g} m of groups[{i}] ({g.name}): the lattice "
-                            "would not close across the boundary.")
-                        break
 
-    # time step
-    if not P:
-        limits = scene_time_step_limits(scene)
-        dt_max = min(limits.values())
-        if num.dt is not None:
-            if not num.dt > 0:
-                add("numerics.dt", f"must be > 0 s, got {num.dt}.")
-            elif num.dt > dt_max * (1 + 1e-9):
-                which = min(limits, key=limits.get)
-                add("numerics.dt", f"= {num.dt:g} s exceeds the stable limit {dt_max:.4g} s "
-                    f"({which}): lower dt, or omit it to use the automatic step.")
-        if not math.isfinite(dt_max):
-            add("numerics", "could not determine a stable time step.")
-        else:
-            add_run_length(num, num.dt if num.dt and num.dt > 0 else dt_max, add)
+def _validate_periodic_lattice(scene: Scene, add) -> None:
+    """A periodic axis at least 3 cutoffs long, on which every lattice closes."""
+    d, num = scene.domain, scene.numerics
+    rc = cutoff(scene)
+    for k in (0, 1):
+        if d.periodic[k]:
+            L = d.hi[k] - d.lo[k]
+            if L < 3 * rc:
+                add("domain.periodic", f"periodic {'xy'[k]}-length {L:g} m is shorter than "
+                    f"3 kernel cutoffs ({3 * rc:g} m): lengthen the domain.")
+            # one spacing: the lattice must close across the boundary; several: each
+            # group that spans the periodic axis must close its own lattice
+            mixed = any(g.spacing is not None for g in scene.groups)
+            for i, g in enumerate(scene.groups):
+                sp = g.spacing if g.spacing is not None else num.dx
+                spans = _is_box(g.box) and g.box[1][k] - g.box[0][k] >= L * (1 - 1e-9)
+                if (spans or not mixed) and not _multiple(L, sp):
+                    add("domain.hi", f"periodic {'xy'[k]}-length {L:g} m is not a multiple "
+                        f"of the spacing {sp:g} m of groups[{i}] ({g.name}): the lattice "
+                        "would not close across the boundary.")
+                    break
+
+
+def _validate_fluid_time_step(scene: Scene, add) -> None:
+    """A given dt within the stable limit, and a run length the loop can take."""
+    num = scene.numerics
+    limits = scene_time_step_limits(scene)
+    dt_max = min(limits.values())
+    if num.dt is not None:
+        if not num.dt > 0:
+            add("numerics.dt", f"must be > 0 s, got {num.dt}.")
+        elif num.dt > dt_max * (1 + 1e-9):
+            which = min(limits, key=limits.get)
+            add("numerics.dt", f"= {num.dt:g} s exceeds the stable limit {dt_max:.4g} s "
+                f"({which}): lower dt, or omit it to use the automatic step.")
+    if not math.isfinite(dt_max):
+        add("numerics", "could not determine a stable time step.")
+    else:
+        add_run_length(num, num.dt if num.dt and num.dt > 0 else dt_max, add)
 
 
 def _validate_coupled(scene: Scene, add, P) -> None:
