@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -15,7 +16,29 @@ VALIDATION_NAMES = (
     "wide_cylinder", "floating")
 
 
+def compile_cache_dir() -> Path:
+    """Where ``quanta run`` keeps JAX's persistent compilation cache: $QUANTA_JAX_CACHE, or
+    $XDG_CACHE_HOME/quanta_jax/jax (default ~/.cache/quanta_jax/jax)."""
+    if os.environ.get("QUANTA_JAX_CACHE"):
+        return Path(os.environ["QUANTA_JAX_CACHE"])
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "quanta_jax" / "jax"
+
+
+def _use_compile_cache(args) -> None:
+    """JAX's persistent compilation cache, so that a second run of a scene skips most of
+    its compilation (``--no-compile-cache``: off)."""
+    if args.no_compile_cache:
+        return
+    import jax
+
+    jax.config.update("jax_compilation_cache_dir", str(compile_cache_dir()))
+    # the step programs take ~0.5-2 s to compile; smaller ones are not worth a file
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.2)
+
+
 def _run(args):
+    _use_compile_cache(args)
     from quanta_jax.driver.guards import InstabilityError
     from quanta_jax.driver.run import RunInterrupted, run
     from quanta_jax.scenes.cases import resolve_scene
@@ -150,6 +173,9 @@ def main(argv=None) -> int:
                    help="replace an earlier run's --out file instead of moving it aside")
     r.add_argument("--precision", choices=["float32", "float64"], help="override precision")
     r.add_argument("--t-end", type=float, help="override the end time [s]")
+    r.add_argument("--no-compile-cache", action="store_true",
+                   help="do not keep compiled programs between runs (default: kept in "
+                   "$QUANTA_JAX_CACHE or ~/.cache/quanta_jax/jax)")
     r.add_argument("--no-progress", action="store_true",
                    help="no progress bar (none is drawn anyway when stderr is not a terminal)")
     r.add_argument("--resume", metavar="RUN.h5",

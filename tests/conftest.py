@@ -1,7 +1,14 @@
+import os
+import tempfile
+
 import pytest
 
 from quanta_jax.scenes.model import Group, Material, Numerics, Scene, SceneDomain
 from quanta_jax.scenes.validate import SceneError, validate
+
+# `quanta run` keeps JAX's compilation cache in the user's cache folder: the tests keep
+# theirs in a temporary one (inherited by the subprocesses they start)
+os.environ.setdefault("QUANTA_JAX_CACHE", tempfile.mkdtemp(prefix="quanta_jax_test_cache_"))
 
 
 def small_tank(**numerics):

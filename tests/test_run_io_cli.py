@@ -1,4 +1,5 @@
 """Run loop output (HDF5 + XDMF), reader, CLI commands, float64 switch, instability stop."""
+import os
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -233,3 +234,48 @@ def test_validate_summary_records_goals_results_figures_and_errors(tmp_path, cap
     assert "0.041" in row_c and "| MISSED |" in row_c
     assert "1 of 3 met." in table
     assert "some table" in capsys.readouterr().out  # the validations' output is echoed
+
+
+def test_help_cases_and_info_do_not_import_jax_and_run_keeps_a_compile_cache(tmp_path):
+    """`quanta --help`, `cases` and `info` answer without importing JAX (or jax-md); `quanta
+    run` keeps compiled programs in $QUANTA_JAX_CACHE (``--no-compile-cache``: nowhere), and
+    jax-md's own package still works after quanta_jax loaded only its parts."""
+    out = tmp_path / "tank.h5"
+    q.run(small_tank(), out=out, log=None)
+    probe = (
+        "import sys\n"
+        "from quanta_jax.cli import main\n"
+        "try:\n"
+        "    main(['--help'])\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        f"main(['cases']); main(['info', {str(out)!r}])\n"
+        "print('JAX', 'jax' in sys.modules, 'jax_md' in sys.modules)\n")
+    r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "JAX False False" in r.stdout
+    cache = tmp_path / "cache"
+    env = {**os.environ, "QUANTA_JAX_CACHE": str(cache)}
+    scene = tmp_path / "tank.toml"
+    scene.write_text(small_tank().to_toml())
+    run = [sys.executable, "-m", "quanta_jax.cli", "run", str(scene), "--no-progress"]
+    r = subprocess.run(run + ["--out", str(tmp_path / "b.h5")], env=env, capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert any(cache.iterdir())
+    import argparse
+
+    import jax
+
+    from quanta_jax.cli import _use_compile_cache
+
+    before = jax.config.jax_compilation_cache_dir
+    _use_compile_cache(argparse.Namespace(no_compile_cache=True))
+    assert jax.config.jax_compilation_cache_dir == before
+    probe = ("import sys, quanta_jax.core.neighbours, jax_md\n"
+             "print('rigid_body' in dir(sys.modules['jax_md']), "
+             "'jax_md.rigid_body' in sys.modules, jax_md.energy.__name__)\n")
+    r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                       timeout=120)
+    assert r.stdout.split() == ["False", "False", "jax_md.energy"], r.stdout + r.stderr

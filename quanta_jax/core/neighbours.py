@@ -36,9 +36,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from jax.ops import segment_sum
-from jax_md import dataclasses as jax_md_dataclasses
-from jax_md import partition, space
 
+from quanta_jax.core.jax_md_parts import dataclasses as jax_md_dataclasses
+from quanta_jax.core.jax_md_parts import partition, space
 from quanta_jax.core.pytree import pytree_dataclass, static_field
 from quanta_jax.core.space import Domain
 

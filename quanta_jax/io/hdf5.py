@@ -32,11 +32,9 @@ from pathlib import Path
 from typing import Optional
 
 import h5py
-import jax
 import numpy as np
 
 from quanta_jax._version import __version__
-from quanta_jax.io.checkpoint import write_checkpoint
 from quanta_jax.io.xdmf import write_xdmf
 
 
@@ -146,6 +144,8 @@ class RunWriter:
                 g.attrs[k] = v
         g.attrs["effects"] = list(scene.effects)
         pg = self.f.create_group("params")
+        import jax  # here, not at the top: reading a run file (quanta info) needs no JAX
+
         for path, leaf in jax.tree_util.tree_flatten_with_path(params)[0]:
             pg.create_dataset(_leaf_name(path), data=_np(leaf))
         part = self.f.create_group("particles")
@@ -191,6 +191,8 @@ class RunWriter:
 
     def write_checkpoint(self, state, nbrs, chunk: int):
         """The run's state after ``chunk`` chunks (``io.checkpoint``)."""
+        from quanta_jax.io.checkpoint import write_checkpoint  # JAX: only while running
+
         write_checkpoint(self.f, state, nbrs, chunk, len(self.frames))
 
     def write_frame(self, frame: dict):
@@ -229,6 +231,8 @@ class RunWriter:
         g = self.f.create_group("last_good")
         g.attrs["t"] = float(state.t)
         g.attrs["step"] = int(state.step)
+        import jax
+
         for path, leaf in jax.tree_util.tree_flatten_with_path(state)[0]:
             name = _leaf_name(path)
             if name not in ("t", "step", "fluid/t", "fluid/step"):
