@@ -146,13 +146,22 @@ def validate_lac_du_bonnet(tier: str = "coarse", precision: str = "float64") -> 
 # E ~ E* (at fixed strengths), nu ~ kappa, and UCS and BTS ~ the strengths together (at
 # fixed stiffness: quasi-static homogeneity); strengths normal, std 20 % of the mean
 # (docs/rock-materials.md#flat-joints)
-LAC_DU_BONNET_FLAT_JOINTS = dataclasses.replace(
-    LAC_DU_BONNET, name="lac_du_bonnet_flat_joints", contact_modulus=72e9,
-    flat_joint_elements=8, flat_joint_modulus=72e9, flat_joint_stiffness_ratio=1.65,
-    flat_joint_radius_multiplier=1.3, flat_joint_tensile_strength=37.5e6,
-    flat_joint_tensile_strength_std=7.5e6, flat_joint_cohesion=653e6,
-    flat_joint_cohesion_std=130.6e6, flat_joint_friction_angle=0.0, flat_joint_friction=0.9,
-    flat_joint_bonded_fraction=0.6, flat_joint_gapped_fraction=0.0)
+def _flat_joints(name: str, modulus: float, radius_multiplier: float, tensile: float,
+                 cohesion: float, friction: float) -> Solid:
+    """Lac du Bonnet with flat joints of 8 elements, kappa* = 1.65, phi_b = 0, 60 % bonded
+    and 40 % slits; E* = E_c = ``modulus``; strengths normal, std 20 % of the mean."""
+    return dataclasses.replace(
+        LAC_DU_BONNET, name=name, contact_modulus=modulus, flat_joint_elements=8,
+        flat_joint_modulus=modulus, flat_joint_stiffness_ratio=1.65,
+        flat_joint_radius_multiplier=radius_multiplier, flat_joint_tensile_strength=tensile,
+        flat_joint_tensile_strength_std=0.2 * tensile, flat_joint_cohesion=cohesion,
+        flat_joint_cohesion_std=0.2 * cohesion, flat_joint_friction_angle=0.0,
+        flat_joint_friction=friction, flat_joint_bonded_fraction=0.6,
+        flat_joint_gapped_fraction=0.0)
+
+
+LAC_DU_BONNET_FLAT_JOINTS = _flat_joints("lac_du_bonnet_flat_joints", 72e9, 1.3, 37.5e6,
+                                         653e6, 0.9)
 # m/s per platen: flat-jointed strengths settle only at or below it (UCS at 0.2 m/s is 71 %
 # above its quasi-static value; `quanta validate loading_rate`)
 FLAT_JOINT_PLATEN_SPEED = 0.025
@@ -163,13 +172,8 @@ FLAT_JOINT_PLATEN_SPEED = 0.025
 # the peak; the flat-jointed small rectangle peaks near step 1700 (run 4000), its disc
 # near 1250 (run 3000)
 GRADIENT_CHECK_PARALLEL_BONDS = dataclasses.replace(LAC_DU_BONNET, shear_strength=100e6)
-GRADIENT_CHECK_FLAT_JOINTS = dataclasses.replace(
-    LAC_DU_BONNET, name="gradient_check_flat_joints", contact_modulus=92.6e9,
-    flat_joint_elements=8, flat_joint_modulus=92.6e9, flat_joint_stiffness_ratio=1.65,
-    flat_joint_radius_multiplier=1.0, flat_joint_tensile_strength=46e6,
-    flat_joint_tensile_strength_std=9.2e6, flat_joint_cohesion=150e6,
-    flat_joint_cohesion_std=30e6, flat_joint_friction_angle=0.0, flat_joint_friction=0.4,
-    flat_joint_bonded_fraction=0.6, flat_joint_gapped_fraction=0.0)
+GRADIENT_CHECK_FLAT_JOINTS = _flat_joints("gradient_check_flat_joints", 92.6e9, 1.0, 46e6,
+                                          150e6, 0.4)
 GRADIENT_CHECK_FLAT_JOINT_STEPS = {"uniaxial": 4000, "brazilian": 3000}
 # relative (nu: absolute) tolerance of each property against LAB
 FLAT_JOINT_TOLERANCE = {"E": 0.02, "nu": 0.02, "UCS": 0.05, "brazilian": 0.10}
