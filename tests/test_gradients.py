@@ -50,3 +50,26 @@ def test_local_damping_gradient_is_wrong():
         g = float(jax.jit(jax.grad(tip_after(2000, "step", "local_damping")))(210e9))
         fd = float(central_difference(f, 210e9))
         assert abs(g / fd - 1) > 1e-2, (g, fd)
+
+
+def test_an_overflow_inside_a_gradient_rollout_raises():
+    """A neighbour list too small for the motion: the gradient of the rollout raises, naming
+    the overflow, instead of a truncated answer; a list large enough gives a finite one."""
+    from tests.conftest import small_tank
+
+    sim = prepare(small_tank())
+    r = sim.state.r
+    squeezed = sim.state.replace(r=r.mean(0) + 0.5 * (r - r.mean(0)))  # 4x the pairs
+
+    def kinetic(nu, state, nbrs):
+        p = sim.params.replace(kinematic_viscosity=jnp.full_like(sim.params.kinematic_viscosity,
+                                                                 nu))
+        s, _ = differentiable_rollout(sim.step, sim.init(state, nbrs, p), p, 2, "none",
+                                      nbrs=nbrs)
+        return jnp.sum(s.v**2)
+
+    nu = sim.params.kinematic_viscosity[0]
+    with pytest.raises(Exception, match="overflowed during a differentiable rollout"):
+        jax.block_until_ready(jax.jit(jax.grad(kinetic))(nu, squeezed, sim.nbrs))
+    big = prepare(small_tank(capacity_multiplier=10.0)).nbrs  # room for 4x the pairs
+    assert np.isfinite(float(jax.jit(jax.grad(kinetic))(nu, squeezed, big)))

@@ -363,3 +363,11 @@ def count_pairs(domain: Domain, r, cutoff: float) -> int:
     dist = jnp.sqrt(jnp.sum(d * d, axis=-1))
     close = (dist < cutoff) & ~jnp.eye(r.shape[0], dtype=bool)
     return int(jnp.sum(close) // 2)
+
+
+def overflow_flag(nbrs):
+    """Traced: has any neighbour list in ``nbrs`` (one list, a tuple of lists or None)
+    overflowed?"""
+    lists = nbrs if isinstance(nbrs, tuple) else (nbrs,)
+    flags = [n.did_buffer_overflow for n in lists if n is not None]
+    return jnp.any(jnp.stack(flags)) if flags else jnp.asarray(False)

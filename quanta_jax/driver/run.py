@@ -23,7 +23,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from quanta_jax.core.neighbours import cell_list_overflowed, pair_buffer_overflowed
+from quanta_jax.core.neighbours import (
+    cell_list_overflowed,
+    overflow_flag,
+    pair_buffer_overflowed,
+)
 from quanta_jax.driver.guards import InstabilityError, diagnose, is_healthy
 from quanta_jax.driver.prepare import build
 from quanta_jax.driver.progress import Progress
@@ -61,7 +65,7 @@ def make_chunk(sim: Simulation):
             new, n = step(s, n, params)
             # once a rebuild overflows, the list misses pairs: hold the last good state so
             # the redone chunk's bigger list is sized from valid positions
-            held = _overflow_flag(n)
+            held = overflow_flag(n)
             new = jax.tree_util.tree_map(lambda a, b: jnp.where(held, a, b), s, new)
             return new, n
 
@@ -135,15 +139,8 @@ def _frame(fields, sim, state, nbrs):
     return {"t": float(state.t), "step": int(state.step)} | out
 
 
-def _overflow_flag(nbrs):
-    """Traced: has any of the neighbour lists overflowed?"""
-    lists = nbrs if isinstance(nbrs, tuple) else (nbrs,)
-    flags = [n.did_buffer_overflow for n in lists if n is not None]
-    return jnp.any(jnp.stack(flags)) if flags else jnp.asarray(False)
-
-
 def _overflowed(nbrs) -> bool:
-    return bool(_overflow_flag(nbrs))
+    return bool(overflow_flag(nbrs))
 
 
 def _settled(sim, budget, state, nbrs) -> bool:

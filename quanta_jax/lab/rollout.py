@@ -3,8 +3,11 @@
 use it for small, known scenes (it raises if the neighbour buffer overflowed)."""
 from __future__ import annotations
 
+import equinox as eqx
 import jax
 import numpy as np
+
+from quanta_jax.core.neighbours import overflow_flag
 
 
 def rollout(sim, n_steps: int, observe, state=None, nbrs=None):
@@ -42,10 +45,27 @@ def differentiable_rollout(step, state, params, n_steps: int, checkpoint: str = 
     recomputes the rest; 'nested' splits the rollout into ~sqrt(n_steps) checkpointed blocks
     of checkpointed steps, storing ~2 sqrt(n_steps) states.  The result is the same; see
     ``benchmarks/gradient_memory.py`` for what each costs.
+
+    The neighbour list is the one given (no reallocation inside a differentiated program):
+    if it overflows, the call raises when the result is computed (``equinox.error_if``,
+    also under ``grad``, ``jvp`` and ``vmap``) instead of returning a rollout, and its
+    gradient, on a truncated list.
     """
     if checkpoint not in CHECKPOINTING:
         raise ValueError(f"checkpoint must be one of {CHECKPOINTING}, got {checkpoint!r}")
+    state, nbrs = _rollout(step, state, params, n_steps, checkpoint, nbrs)
+    if nbrs is None:
+        return state, nbrs
+    return eqx.error_if(state, overflow_flag(nbrs), OVERFLOW_MESSAGE), nbrs
 
+
+OVERFLOW_MESSAGE = ("the neighbour list overflowed during a differentiable rollout, so its "
+                    "result would come from a truncated list: allocate a larger one (e.g. "
+                    "a larger numerics.capacity_multiplier, or the list after a quanta_jax.run "
+                    "of the same motion) and call it again")
+
+
+def _rollout(step, state, params, n_steps: int, checkpoint: str, nbrs):
     def body(carry, _):
         return step(*carry, params), None
 
