@@ -160,12 +160,11 @@ def disc_frame_fields(model: DiscModel, state, nbrs, params) -> dict:
                 "bond_moment": ev.bond_loads[2],
                 "broken_tension": b.crack_counts()[0], "broken_shear": b.crack_counts()[1]}
         if b.flat_joint is not None:  # per interface, the fraction of its elements bonded
-            bonded = installed_elements(b.flat_joint.draw, params.flat_joint_bonded_fraction[
+            installed = installed_elements(b.flat_joint.draw, params.flat_joint_bonded_fraction[
                 b.material], params.flat_joint_gapped_fraction[b.material],
-                params.flat_joint_gap[b.material])[0] & (b.flat_joint.mode == 0)
-            out["bond_bonded_fraction"] = jnp.mean(bonded, 1)
-            if b.flat_joint.damage is not None:  # mean damage of its installed bonds
-                installed = (b.flat_joint.damage > 0.0) | bonded
+                params.flat_joint_gap[b.material])[0]
+            out["bond_bonded_fraction"] = jnp.mean(installed & (b.flat_joint.mode == 0), 1)
+            if b.flat_joint.damage is not None:  # the mean damage of its installed bonds
                 out["bond_damage"] = (jnp.sum(b.flat_joint.damage, 1)
                                       / jnp.maximum(jnp.sum(installed, 1), 1))
         if b.damage is not None:

@@ -35,12 +35,11 @@ from quanta_jax.lab.virtual_tests import MAX_PLATEN_ADVANCE, Loading, platen_loa
 from quanta_jax.scenes.model import SMOOTH_BREAKAGE_WINDOW, Solid
 
 KINDS = ("uniaxial", "brazilian")
-# measured (benchmarks/strength_gradients.py): without contact dashpots, the disc-scale
-# vibrations make the peak rough in the strengths (AD off FD by up to 40 %); with them and
-# a damage-rate limit of 20 steps, AD and FD agree within a few per cent
-# (parallel bonds); flat joints take 5: their elements break in cascades, and a limit of 20
-# steps held each back long enough to raise the small specimen's smooth UCS 5 % above the
-# hard one (5 steps: 1.7 %)
+# the damage-rate limit t_D in steps, measured (benchmarks/strength_gradients.py): parallel
+# bonds with contact dashpots and t_D = 20 give AD within a few per cent of FD (without
+# dashpots the disc-scale vibrations put them up to 40 % apart); flat-joint elements break
+# in cascades, and 20 steps held each back long enough to lift the small specimen's smooth
+# UCS 5 % above the hard one (5 steps: 1.7 %)
 BREAKAGE_STEPS = {"parallel_bonds": 20.0, "flat_joints": 5.0}
 CONTACT_DAMPING = 0.5
 # tiny genesis specimens (~50 discs, R 0.6-1 mm) and a loading that carries them past the
