@@ -20,7 +20,13 @@ does the specific internal energy of a gas, e^{n+1} = e^n + dt E^n, with an ener
 
 Using the previous step's velocity in D instead lags the acoustic feedback and makes a
 resting tank blow up (measured: hydrostatic tank, t ~ 0.8).
-Walls are fixed in space; their velocity is a boundary value (e.g. a sliding lid).
+Walls are fixed in space, their velocity a boundary value (e.g. a sliding lid), except the
+groups with a prescribed motion (``physics.sph.wall_motion``): right after the drift, before
+the neighbour update, those are placed at r(t^{n+1}) with their acceleration there and the
+half-step velocity v(t^{n+1/2}) (what the fluid carries into the rates), and their density
+rate sees v(t^{n+1/2}) + dt a_w like the fluid's; the step ends with v(t^{n+1}).  (With
+v(t^{n+1}) in the rates instead, the fluid in a tank accelerating at a saw a wall
+a dt / 2 ahead of it and sank into the floor: -2 % floor pressure after 2 s.)
 With open boundaries, particles are created and parked right after the drift, before the
 neighbour update (``physics.sph.open_boundaries.recycle``), so the rates see the new set.
 """
@@ -30,9 +36,11 @@ import jax.numpy as jnp
 
 from quanta_jax.core.state import Kind
 from quanta_jax.physics.sph.open_boundaries import recycle
+from quanta_jax.physics.sph.wall_motion import move_walls
 
 
-def kick_drift_kick(rates_fn, domain, neighbours, dt: float, open_boundary=None):
+def kick_drift_kick(rates_fn, domain, neighbours, dt: float, open_boundary=None,
+                    wall_motion: tuple = ()):
     """Returns ``init(state, nbrs, params)`` and ``step(state, nbrs, params)``.
 
     ``rates_fn(state, nbrs, params, lookahead) -> dict`` with ``dv`` and ``drho`` and,
@@ -40,7 +48,8 @@ def kick_drift_kick(rates_fn, domain, neighbours, dt: float, open_boundary=None)
     (smoothing-length rate) and ``de`` (energy equation; without it ``e`` stays constant).
     ``neighbours``: the :class:`~quanta_jax.core.neighbours.NeighbourFns` of the fluid list;
     ``open_boundary``: None or the :class:`~quanta_jax.physics.sph.open_boundaries.
-    OpenBoundaryZones` of the scene.
+    OpenBoundaryZones` of the scene; ``wall_motion``: the
+    :class:`~quanta_jax.physics.sph.wall_motion.RigidMotion` of each moving wall group.
     """
 
     def store(state, rates):
@@ -49,6 +58,8 @@ def kick_drift_kick(rates_fn, domain, neighbours, dt: float, open_boundary=None)
 
     def init(state, nbrs, params):
         dtc = jnp.asarray(dt, state.r.dtype)
+        if wall_motion:
+            state = move_walls(wall_motion, state, params.wall_motion)
         return store(state, rates_fn(state, nbrs, params, 0.5 * dtc))
 
     def step(state, nbrs, params):
@@ -68,6 +79,10 @@ def kick_drift_kick(rates_fn, domain, neighbours, dt: float, open_boundary=None)
             # N distances, little beside the pair sums)
             state = recycle(open_boundary, r_old, state, neighbours.rebuild_due(r, nbrs))
             v_half = state.v
+        if wall_motion:
+            # walls at r(t^{n+1}) with the half-step velocity v(t^{n+1/2}), as the fluid's
+            state = move_walls(wall_motion, state, params.wall_motion, 0.5 * dtc)
+            v_half = state.v
         nbrs = neighbours.update(state.r, nbrs)
         if state.h is not None:
             state = state.replace(h=state.h + dtc * state.dh)
@@ -75,7 +90,9 @@ def kick_drift_kick(rates_fn, domain, neighbours, dt: float, open_boundary=None)
             state = state.replace(e=state.e + dtc * state.de)
         # v_half + dt a^{n+1} = v^{n+1} + dt/2 a^{n+1}
         rates = rates_fn(state, nbrs, params, dtc)
-        state = store(state, rates)
-        return state.replace(v=v_half + 0.5 * dtc * rates["dv"]), nbrs
+        state = store(state, rates).replace(v=v_half + 0.5 * dtc * rates["dv"])
+        if wall_motion:
+            state = move_walls(wall_motion, state, params.wall_motion)
+        return state, nbrs
 
     return init, step

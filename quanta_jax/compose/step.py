@@ -41,6 +41,7 @@ class StepModel:
     wall_reactions: bool = False  # report the fluid's force on each wall particle
     open_boundary: Optional[OpenBoundaryZones] = None  # inflow/outflow buffers
     walls_weigh_density: bool = False  # a gas: walls weigh their area at their density
+    wall_motion: tuple = ()  # physics.sph.wall_motion.RigidMotion of each moving wall group
 
     @property
     def chosen(self):
@@ -121,6 +122,8 @@ def build_rates(model: StepModel):
         # only fluid particles move freely; walls keep their prescribed velocity
         dv = dv * fluid[:, None]
         v_ahead = state.v + lookahead * dv
+        if model.wall_motion:  # moving walls look ahead with their own acceleration
+            v_ahead = v_ahead + lookahead * state.wall_acceleration
         drho = _sum_stage(ctx, names("density_rate"), lambda e: e.density_rate(ctx, v_ahead),
                           jnp.zeros_like(state.rho))
         out = {"dv": dv, "drho": drho * ((dense | ~ctx.is_fluid) if walls_evolve else dense)}
@@ -202,7 +205,7 @@ def _sum_stage(ctx, names, contribution, zero, keep_terms=False):
 def build_step(model: StepModel):
     """``(init, step)`` for the scene's effects on the kick-drift-kick integrator."""
     return kick_drift_kick(build_rates(model), model.domain, model.neighbours, model.dt,
-                           model.open_boundary)
+                           model.open_boundary, model.wall_motion)
 
 
 def pressure_field(model: StepModel, state, nbrs, params):

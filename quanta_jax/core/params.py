@@ -6,6 +6,8 @@ Per-material arrays have one entry per scene material, indexed by ``ParticleStat
 """
 from __future__ import annotations
 
+from typing import Optional
+
 import jax.numpy as jnp
 
 from quanta_jax.core.pytree import pytree_dataclass
@@ -32,6 +34,8 @@ class Params:
     gas_gamma: (M,) ratio of specific heats of ideal-gas materials (1.4 for air)
     heat_g1, heat_g2: () artificial heat coefficients (Monaghan 1992; Fulk 1994; see
         ``physics.sph.energy``)
+    wall_motion: {group: {parameter: ()}} the parameters of each moving wall group's motion
+        law (``physics.sph.wall_motion``; units as the scene gives them); None without one
     """
 
     rest_density: jnp.ndarray
@@ -52,6 +56,7 @@ class Params:
     gas_gamma: jnp.ndarray
     heat_g1: jnp.ndarray
     heat_g2: jnp.ndarray
+    wall_motion: Optional[dict] = None
 
 
 @pytree_dataclass

@@ -24,6 +24,7 @@ from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE, GASES, ideal_gas_inte
 from quanta_jax.physics.sph.kernels import get_kernel
 from quanta_jax.physics.sph.morris_walls import wall_normals
 from quanta_jax.physics.sph.open_boundaries import parked
+from quanta_jax.physics.sph.wall_motion import RigidMotion
 from quanta_jax.scenes.coupled import potential_flow_velocity
 from quanta_jax.scenes.derived import (
     cutoff,
@@ -33,6 +34,7 @@ from quanta_jax.scenes.derived import (
     smoothing_length,
 )
 from quanta_jax.scenes.model import Scene
+from quanta_jax.scenes.motion_law import compile_law
 from quanta_jax.scenes.open_boundary import boundary_particles, open_boundary_zones, run_domain_x
 
 _KINDS = {"fluid": Kind.FLUID, "wall": Kind.WALL}
@@ -108,7 +110,27 @@ def scene_params(scene: Scene, dtype) -> Params:
         gas_gamma=arr([x.gas_gamma for x in m]),
         heat_g1=jnp.asarray(scene.artificial_heat[0], dtype),
         heat_g2=jnp.asarray(scene.artificial_heat[1], dtype),
+        wall_motion={g.name: {k: jnp.asarray(v, dtype) for k, v in
+                              (g.motion.parameters or {}).items()}
+                     for g in scene.groups if g.motion is not None} or None,
     )
+
+
+def wall_motions(scene: Scene) -> tuple:
+    """The :class:`~quanta_jax.physics.sph.wall_motion.RigidMotion` of each wall group with
+    a ``motion`` (its particles' indices follow the group order of :func:`initial_state`)."""
+    out, start = [], 0
+    for g in scene.groups:
+        pts = group_positions(scene, g)
+        if g.motion is not None:
+            names = list(g.motion.parameters or {})
+            x, y, th = (compile_law(getattr(g.motion, a), names) for a in ("x", "y", "theta"))
+            out.append(RigidMotion(
+                name=g.name, index=np.arange(start, start + len(pts)), reference=pts,
+                centre=tuple(map(float, g.motion.centre)),
+                law=lambda t, p, x=x, y=y, th=th: (x(t, p), y(t, p), th(t, p))))
+        start += len(pts)
+    return tuple(out)
 
 
 def hydrostatic_density(scene: Scene, group, pts) -> np.ndarray:
@@ -190,6 +212,8 @@ def initial_state(scene: Scene, dtype, discs=None) -> ParticleState:
         state = state.replace(e=jnp.asarray(np.concatenate(e), dtype))
     if scene.open_boundary is not None:
         state = state.replace(unplaced=jnp.asarray(0, jnp.int32))
+    if any(g.motion is not None for g in scene.groups):
+        state = state.replace(wall_acceleration=jnp.zeros((n, 2), dtype))
     return state
 
 
@@ -281,7 +305,8 @@ def step_model(scene: Scene, dt: float, wall_reactions: bool = False,
     return StepModel(domain=domain, kernel=get_kernel(num.kernel), h=h, dt=dt,
                      effects=tuple(scene.effects), eos=tuple(m.eos for m in scene.materials),
                      neighbours=nfns, wall_reactions=wall_reactions, open_boundary=zones,
-                     h_over_dx=num.h_over_dx, walls_weigh_density=has_gas(scene))
+                     h_over_dx=num.h_over_dx, walls_weigh_density=has_gas(scene),
+                     wall_motion=wall_motions(scene))
 
 
 def prepare_fluid(scene: Scene) -> Simulation:

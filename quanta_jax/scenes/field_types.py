@@ -26,7 +26,7 @@ SHAPES = {
     ("Bonding", "groups"): NAMES,
     ("PointLoad", "force"): VECTOR, ("PointLoad", "region"): BOX,
     ("Wall", "point"): VECTOR, ("Wall", "normal"): VECTOR, ("Wall", "velocity"): VECTOR,
-    ("OpenBoundary", "profile"): POINTS,
+    ("OpenBoundary", "profile"): POINTS, ("WallMotion", "centre"): VECTOR,
     ("Numerics", "output_times"): NUMBERS,
     ("Scene", "effects"): NAMES, ("Scene", "body_force"): VECTOR,
     ("Scene", "artificial_viscosity"): VECTOR, ("Scene", "artificial_heat"): VECTOR,
@@ -35,6 +35,7 @@ SHAPES = {
 # imports this module when it reads a file)
 _TABLES = {"domain": "SceneDomain", "numerics": "Numerics", "bonding": "Bonding",
            "open_boundary": "OpenBoundary"}
+_SUBTABLES = {("Group", "motion"): "WallMotion"}  # tables inside a listed table
 _TABLE_LISTS = {"materials": "Material", "groups": "Group", "solids": "Solid",
                 "discs": "DiscGroup", "loads": "PointLoad", "walls": "Wall"}
 _EXAMPLES = {VECTOR: "[x, y], e.g. [0.0, -9.81]", BOX: "[[x0, y0], [x1, y1]]",
@@ -141,6 +142,19 @@ def field_type_problems(obj, path: str = "") -> list:
                 problems.append((where, f"must be a table ([{f.name}]), got {_shown(x)}."))
             else:
                 problems += field_type_problems(x, where)
+        elif (cls, f.name) in _SUBTABLES:
+            if type(x).__name__ != _SUBTABLES[(cls, f.name)]:
+                problems.append((where, f"must be a table, got {_shown(x)}."))
+            else:
+                problems += field_type_problems(x, where)
+        elif kind == "dict":
+            if not isinstance(x, dict):
+                problems.append((where, f"must be a table of numbers, e.g. {{stroke = 0.1}}, "
+                                 f"got {_shown(x)}."))
+            for k, v in (x.items() if isinstance(x, dict) else ()):
+                msg = _number_problem(v, infinite_ok=False)
+                if msg:
+                    problems.append((f"{where}.{k}", msg))
         elif kind == "float":
             msg = _number_problem(x, infinite_ok=f.default == math.inf)
             if msg:

@@ -51,6 +51,27 @@ class Material:
 
 
 @dataclasses.dataclass(frozen=True)
+class WallMotion:
+    """Prescribed rigid motion of a wall group (``[groups.motion]``;
+    ``physics.sph.wall_motion``): the group's particles, placed by ``box``/``frame`` at
+    t = 0, move by the displacement (``x``, ``y``) [m] and turn by ``theta`` [rad]
+    (counter-clockwise) about ``centre`` [m], each an expression of the time ``t`` [s] such
+    as ``"0.5 * stroke * sin(2 * pi * t / period) * tanh(t / ramp)**2"``; all three must be
+    0 at t = 0.  Expressions may use numbers, + - * / **, comparisons, pi, the functions
+    sin cos tan sinh cosh tanh exp log sqrt abs min max where, and the names of
+    ``parameters`` (a table of numbers), which become arrays of the parameter pytree
+    (``Params.wall_motion[group][name]``) that ``jax.grad`` and sweeps reach.  Velocity
+    and acceleration are the law's time derivatives.  Needs the 'adami_walls' wall model
+    (the wall pressure then includes the wall's acceleration)."""
+
+    x: str = "0"  # displacement along x [m], an expression of t
+    y: str = "0"  # displacement along y [m], an expression of t
+    theta: str = "0"  # rotation about centre [rad], an expression of t
+    centre: tuple = (0.0, 0.0)  # rotation centre at t = 0 [m]
+    parameters: Optional[dict] = None  # names used in the expressions -> numbers
+
+
+@dataclasses.dataclass(frozen=True)
 class Group:
     """Particles filling ``box`` = [[x0, y0], [x1, y1]] on the scene lattice (spacing dx).
 
@@ -72,6 +93,8 @@ class Group:
     (:func:`quanta_jax.scenes.coupled.potential_flow_velocity`) instead of uniformly, so
     no particle starts moving into a disc: a supersonic impulsive start drives the first
     gas layer into the body faster than a step resolves.
+    ``motion`` (a wall group's ``[groups.motion]`` table, :class:`WallMotion`): the group
+    moves as a rigid body by a prescribed law of time (a piston or flap wavemaker, a gate).
     """
 
     name: str
@@ -85,6 +108,7 @@ class Group:
     spacing: Optional[float] = None
     hydrostatic: bool = False
     flow_past_discs: bool = False
+    motion: Optional[WallMotion] = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -373,6 +397,7 @@ class Scene:
 
 _NESTED = {"domain": SceneDomain, "numerics": Numerics, "bonding": Bonding,
            "open_boundary": OpenBoundary}
+_NESTED_IN = {(Group, "motion"): WallMotion}  # tables inside a table of a list
 _LISTS = {"materials": Material, "groups": Group, "solids": Solid, "discs": DiscGroup,
           "loads": PointLoad, "walls": Wall}
 
@@ -413,6 +438,8 @@ def _build(cls, data, where):
         path = f"{where}.{k}" if where else k
         if cls is Scene and k in _NESTED:
             kw[k] = _build(_NESTED[k], v, path)
+        elif (cls, k) in _NESTED_IN:
+            kw[k] = _build(_NESTED_IN[(cls, k)], v, path)
         elif cls is Scene and k in _LISTS:
             if not isinstance(v, list):
                 raise SceneFormatError(f"{path}: must be an array of tables ([[{k}]]).")

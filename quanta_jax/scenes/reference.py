@@ -28,7 +28,8 @@ from quanta_jax.scenes.validate_solid import BREAKAGE
 PAGE = Path(__file__).parents[2] / "docs" / "scene-reference.md"
 TABLES = [  # (TOML header, class)
     ("top level", m.Scene), ("[domain]", m.SceneDomain), ("[numerics]", m.Numerics),
-    ("[[materials]]", m.Material), ("[[groups]]", m.Group), ("[[solids]]", m.Solid),
+    ("[[materials]]", m.Material), ("[[groups]]", m.Group), ("[groups.motion]", m.WallMotion),
+    ("[[solids]]", m.Solid),
     ("[[discs]]", m.DiscGroup), ("[bonding]", m.Bonding), ("[[loads]]", m.PointLoad),
     ("[[walls]]", m.Wall), ("[open_boundary]", m.OpenBoundary),
 ]
@@ -69,8 +70,8 @@ def _type(cls, f) -> str:
     if kind == "tuple":
         shape = SHAPES.get((cls.__name__, f.name))
         return _SHAPE_TYPES[shape] if shape else f"array of [[{f.name}]] tables"
-    return {"float": "number", "int": "integer", "str": "string", "bool": "true / false"}.get(
-        kind, kind)
+    return {"float": "number", "int": "integer", "str": "string", "bool": "true / false",
+            "dict": "table of numbers", "WallMotion": "table [groups.motion]"}.get(kind, kind)
 
 
 def _default(f) -> str:

@@ -204,6 +204,7 @@ def _validate_fluid(scene: Scene, add, P, dummy_walls: bool = False,
     _validate_group_overlaps(scene, add, positions)
     if dom_ok and dx_ok and scene.numerics.kernel in KERNELS:
         _validate_periodic_lattice(scene, add)
+        _validate_wall_motion(scene, add, discs)
     if not P:
         _validate_fluid_time_step(scene, add)
 
@@ -457,6 +458,85 @@ def _validate_groups(scene: Scene, add, dx_ok: bool, dom_ok: bool, dummy_walls: 
         positions.append((f, pts))
 
     return positions
+
+
+MOTION_SAMPLES = 2001  # times at which a wall's motion is checked over the run
+
+
+def _validate_wall_motion(scene: Scene, add, discs: bool) -> None:
+    """Each ``[groups.motion]``: on a wall group of a fluid scene with Adami's walls, its
+    expressions in the grammar of ``scenes.motion_law``, zero at t = 0, finite and inside the
+    domain over the whole run (sampled at :data:`MOTION_SAMPLES` times)."""
+    for i, g in enumerate(scene.groups):
+        if g.motion is None:
+            continue
+        f = f"groups[{i}] ({g.name}).motion"
+        if g.kind != "wall":
+            add(f, "only wall groups move by a prescribed law (fluid moves by the physics): "
+                "drop it, or make the group kind = 'wall'.")
+            continue
+        if discs:
+            add(f, "moving wall groups are not supported in scenes with discs yet: move a "
+                "disc group (velocity, spin) instead, or drop the motion.")
+            continue
+        if "adami_walls" not in scene.effects or "morris_walls" in scene.effects:
+            add(f, "a moving wall needs the 'adami_walls' wall model (its pressure includes "
+                "the wall's acceleration; Morris walls keep fixed normals): use 'adami_walls'.")
+            continue
+        _check_motion_law(scene, g, f, add)
+
+
+def _check_motion_law(scene: Scene, g, f: str, add) -> None:
+    import jax
+
+    from quanta_jax.scenes.motion_law import CONSTANTS, FUNCTIONS, MotionLawError, compile_law
+
+    m, num = g.motion, scene.numerics
+    params = dict(m.parameters or {})
+    reserved = [k for k in params if k in ("t",) or k in CONSTANTS or k in FUNCTIONS
+                or not k.isidentifier()]
+    if reserved:
+        add(f"{f}.parameters", f"{reserved} cannot name parameters (t, pi, the functions and "
+            "non-identifiers are taken): rename them.")
+        return
+    laws = {}
+    for axis in ("x", "y", "theta"):
+        try:
+            laws[axis] = compile_law(getattr(m, axis), list(params))
+        except MotionLawError as err:
+            add(f"{f}.{axis}", f"{err}.")
+    if len(laws) < 3:
+        return
+    with jax.enable_x64(True):  # the check in double precision, whatever the run's
+        t = np.linspace(0.0, num.t_end, MOTION_SAMPLES)
+        try:
+            x, y, th = (np.broadcast_to(np.asarray(laws[a](t, params), float), t.shape)
+                        for a in ("x", "y", "theta"))
+        except (TypeError, ValueError, ZeroDivisionError) as err:
+            add(f, f"could not evaluate the motion law: {err}.")
+            return
+    for axis, val in (("x", x), ("y", y), ("theta", th)):
+        bad = ~np.isfinite(val)
+        if bad.any():
+            add(f"{f}.{axis}", f"is not finite at t = {t[bad][0]:.4g} s: check the "
+                "expression for a division by zero or an overflow.")
+            return
+        if abs(val[0]) > 1e-9 * max(1.0, np.abs(val).max()):
+            add(f"{f}.{axis}", f"= {val[0]:.4g} at t = 0: a motion starts at 0 (the group's "
+                "box is where it is at t = 0); subtract the value at t = 0.")
+            return
+    pts = group_positions(scene, g)
+    rel = pts - np.asarray(m.centre, float)
+    c, s_ = np.cos(th)[:, None], np.sin(th)[:, None]
+    xs = m.centre[0] + x[:, None] + c * rel[:, 0] - s_ * rel[:, 1]
+    ys = m.centre[1] + y[:, None] + s_ * rel[:, 0] + c * rel[:, 1]
+    lo, hi = scene.domain.lo, scene.domain.hi
+    out = (xs < lo[0]) | (xs > hi[0]) | (ys < lo[1]) | (ys > hi[1])
+    if out.any():
+        k = int(np.argmax(out.any(axis=1)))
+        add(f, f"takes the group outside the domain at t = {t[k]:.4g} s (a particle at "
+            f"({xs[k][out[k]][0]:.4g}, {ys[k][out[k]][0]:.4g})): enlarge domain.lo/hi.")
+        return
 
 
 def _validate_group_overlaps(scene: Scene, add, positions: list) -> None:

@@ -27,6 +27,7 @@ from quanta_jax.validation.viscous_cylinder import (
     validate_viscous_cylinder,
     validate_wide_cylinder,
 )
+from quanta_jax.validation.wavemaker import validate_wavemaker
 
 VALIDATIONS = {
     "poiseuille": validate_poiseuille,
@@ -52,4 +53,5 @@ VALIDATIONS = {
     "viscous_cylinder": validate_viscous_cylinder,
     "wide_cylinder": validate_wide_cylinder,
     "floating": validate_floating,
+    "wavemaker": validate_wavemaker,
 }
