@@ -13,7 +13,7 @@ VALIDATION_NAMES = (
     "cantilever", "impact", "energy", "compression", "brazilian", "biaxial",
     "biaxial_flat_joints", "lac_du_bonnet", "lac_du_bonnet_flat_joints", "loading_rate",
     "lock_exchange", "dam_break", "coupling", "gas_cylinder", "viscous_cylinder",
-    "wide_cylinder", "floating", "wavemaker")
+    "wide_cylinder", "floating", "wavemaker", "channel_flow")
 
 
 def compile_cache_dir() -> Path:

@@ -24,7 +24,7 @@ from quanta_jax.scenes.validate import SceneError, validate
 ZONES = OpenBoundaryZones(
     x_in=0.0, x_out=1.0, buffer=0.3, y_lo=0.0, park_x=1.5, park_spacing=0.2, park_rows=2,
     park_slots=4, profile_y=(0.0, 1.0), profile_u=(1.0, 2.0), inflow_density=None,
-    outflow_density=990.0, energy=0.0, material=0, mass=1.0, max_spawn=4)
+    outflow_density=990.0, energy=0.0, material=0, cell_area=1e-3, max_spawn=4)
 
 
 def _state(x, y, v=1.0, rho=1000.0):
@@ -43,6 +43,8 @@ def test_crossing_particle_spawns_a_spare_one_buffer_length_upstream():
     new = old.replace(r=old.r.at[0, 0].set(0.01))
     out = recycle(ZONES, old.r, new)
     np.testing.assert_allclose(out.r[1], [0.01 - 0.3, 0.5], atol=1e-12)
+    # it fills one lattice cell at the density it takes (the crossing particle's, 1010)
+    np.testing.assert_allclose(out.mass[1], 1010.0 * ZONES.cell_area, rtol=1e-12)
     np.testing.assert_allclose(out.v[1], [1.5, 0.0])  # u(y) interpolated at y = 0.5
     assert float(out.rho[1]) == 1010.0  # density not imposed: the crossing particle's
     assert float(out.rho[2]) == 990.0  # the outflow buffer's imposed density

@@ -32,10 +32,16 @@ from quanta_jax.scenes.derived import (
     group_spacing,
     scene_time_step_limits,
     smoothing_length,
+    wall_layers_needed,
 )
 from quanta_jax.scenes.model import Scene
 from quanta_jax.scenes.motion_law import compile_law
-from quanta_jax.scenes.open_boundary import boundary_particles, open_boundary_zones, run_domain_x
+from quanta_jax.scenes.open_boundary import (
+    boundary_particles,
+    channel_walls,
+    open_boundary_zones,
+    run_domain_x,
+)
 
 _KINDS = {"fluid": Kind.FLUID, "wall": Kind.WALL}
 
@@ -192,6 +198,18 @@ def initial_state(scene: Scene, dtype, discs=None) -> ParticleState:
         e.append(np.full(n, zones.energy))
         normal.append(np.zeros_like(pts))
         depth.append(np.zeros(n))
+        if scene.open_boundary.walls:
+            pts = channel_walls(scene, zones)
+            n = len(pts)
+            r.append(pts)
+            v.append(np.zeros_like(pts))
+            kind.append(np.full(n, int(Kind.WALL), np.int32))
+            mat.append(np.full(n, zones.material, np.int32))
+            rho.append(np.full(n, scene.materials[zones.material].density))
+            spacing.append(np.full(n, scene.numerics.dx))
+            e.append(np.full(n, zones.energy))
+            normal.append(np.zeros_like(pts))
+            depth.append(np.zeros(n))
     rho, spacing = np.concatenate(rho), np.concatenate(spacing)
     n = len(rho)
     state = ParticleState(
@@ -282,10 +300,13 @@ def schedule(times: list, dt_max: float, max_chunk: int) -> Schedule:
 
 def scene_domain(scene: Scene) -> Domain:
     """The run's domain: the scene's, extended in x by the open boundaries' buffers and
-    parking lattice."""
+    parking lattice, and in y by a walled channel's walls."""
     lo, hi = list(map(float, scene.domain.lo)), list(map(float, scene.domain.hi))
     if scene.open_boundary is not None:
         lo[0], hi[0] = run_domain_x(open_boundary_zones(scene))
+        if scene.open_boundary.walls:  # room for the channel walls
+            ext = wall_layers_needed(scene) * scene.numerics.dx
+            lo[1], hi[1] = lo[1] - ext, hi[1] + ext
     return Domain(tuple(lo), tuple(hi), tuple(scene.domain.periodic))
 
 

@@ -242,7 +242,7 @@ class Wall:
 @dataclasses.dataclass(frozen=True)
 class OpenBoundary:
     """Inflow at x = domain.lo[0] and outflow at x = domain.hi[0], the flow along +x, the
-    y axis periodic (Federico et al. 2012; ``physics.sph.open_boundaries``).
+    y axis periodic, or between walls (Federico et al. 2012; ``physics.sph.open_boundaries``).
 
     The inflow buffer (one kernel support thick, left of the domain) imposes the velocity
     ``velocity`` [m/s] (uniform) or, with ``profile`` [[y, u], ...], u(y) interpolated
@@ -257,6 +257,10 @@ class OpenBoundary:
     groups fill the domain itself.  ``ramp`` [s]: the inflow velocity rises smoothly from 0
     over this time (the fluid then starts at rest); 0 starts it impulsively, with the fluid
     groups already moving.
+    ``walls = true``: no-slip walls on y = domain.lo[1] and y = domain.hi[1] (a walled
+    channel; the y axis then not periodic, Adami's walls), one kernel support thick, running
+    through both buffers; with ``parabolic = true`` the inflow is the developed profile
+    u(y) = 1.5 U (1 - (2 (y - y_c) / H)^2) of mean speed U = ``velocity``.
     """
 
     material: str
@@ -266,6 +270,8 @@ class OpenBoundary:
     outflow_pressure: Optional[float] = None
     pool: Optional[int] = None
     ramp: float = 0.0
+    walls: bool = False  # no-slip walls along y = lo and y = hi, buffers included
+    parabolic: bool = False  # velocity is the mean speed of a parabolic inflow (walls only)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -12,7 +12,7 @@ import numpy as np
 
 from quanta_jax.physics.sph.eos import EQUATIONS_OF_STATE, GASES, ideal_gas_internal_energy
 from quanta_jax.physics.sph.open_boundaries import OpenBoundaryZones
-from quanta_jax.scenes.derived import cutoff, smoothing_length
+from quanta_jax.scenes.derived import cutoff, smoothing_length, wall_layers_needed
 from quanta_jax.scenes.geometry import cells
 from quanta_jax.scenes.model import Scene
 
@@ -50,13 +50,36 @@ def boundary_states(scene: Scene) -> tuple:
     return (None if ob.pressure is None else density(ob.pressure)), density(p_out), 0.0
 
 
+PROFILE_POINTS = 201  # a parabolic inflow tabulated for linear interpolation (error 6e-5)
+
+
 def inflow_profile(scene: Scene) -> tuple:
     """(y, u) table of the inflow velocity."""
     ob = scene.open_boundary
     if ob.profile is not None:
         ys, us = zip(*ob.profile)
         return tuple(map(float, ys)), tuple(map(float, us))
+    if ob.parabolic:
+        lo, hi = map(float, (scene.domain.lo[1], scene.domain.hi[1]))
+        y = np.linspace(lo, hi, PROFILE_POINTS)
+        u = 1.5 * ob.velocity * (1 - ((2 * y - lo - hi) / (hi - lo)) ** 2)
+        return tuple(map(float, y)), tuple(map(float, u))
     return (float(scene.domain.lo[1]),), (float(ob.velocity),)
+
+
+def channel_walls(scene: Scene, zones: OpenBoundaryZones) -> np.ndarray:
+    """Positions of the walls of a walled channel (``open_boundary.walls``): one kernel
+    support of rows below y = lo and above y = hi, on the lattice columns from the inflow
+    buffer's start to the outflow buffer's end (not beyond: the parking lattice must stay
+    out of their reach)."""
+    dx = scene.numerics.dx
+    layers = wall_layers_needed(scene)
+    xs = zones.x_in - zones.buffer + (np.arange(cells(zones.x_in - zones.buffer, zones.x_end,
+                                                      dx)) + 0.5) * dx
+    k = np.arange(layers) + 0.5
+    ys = np.concatenate([scene.domain.lo[1] - k * dx, scene.domain.hi[1] + k * dx])
+    X, Y = np.meshgrid(xs, ys)
+    return np.stack([X.ravel(), Y.ravel()], axis=1)
 
 
 def open_boundary_zones(scene: Scene) -> OpenBoundaryZones:
@@ -80,8 +103,9 @@ def open_boundary_zones(scene: Scene) -> OpenBoundaryZones:
         # room for the pool and as many particles again that the outflow may release first
         park_slots=park_rows * math.ceil(2 * pool / park_rows),
         profile_y=ys, profile_u=us, inflow_density=rho_in, outflow_density=rho_out, energy=e,
-        material=scene.material_index(m.name), mass=m.density * dx * dx,
-        max_spawn=2 * len(rows), ramp=float(scene.open_boundary.ramp))
+        material=scene.material_index(m.name), cell_area=dx * dx,
+        max_spawn=2 * len(rows), ramp=float(scene.open_boundary.ramp),
+        walls=bool(scene.open_boundary.walls))
 
 
 def pool_size(scene: Scene) -> int:

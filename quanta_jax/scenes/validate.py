@@ -146,7 +146,8 @@ def _validate_multiphase(scene: Scene, add) -> None:
 
 
 def _validate_open_boundary(scene: Scene, add) -> None:
-    """Inflow/outflow along x with a periodic y axis (``scenes.model.OpenBoundary``)."""
+    """Inflow/outflow along x with a periodic y axis or between walls
+    (``scenes.model.OpenBoundary``)."""
     ob, d, f = scene.open_boundary, scene.domain, "open_boundary"
     names = [m.name for m in scene.materials]
     if ob.material not in names:
@@ -154,9 +155,19 @@ def _validate_open_boundary(scene: Scene, add) -> None:
             f"{ob.material!r} is not a material.{_did_you_mean(ob.material, names)}")
         return
     m = scene.materials[names.index(ob.material)]
-    if d.periodic != (False, True):
-        add("domain.periodic", f"open boundaries take the flow along x with a periodic y axis:"
-            f" set periodic = [false, true], got {list(d.periodic)}.")
+    periodic = (False, False) if ob.walls else (False, True)
+    if d.periodic != periodic:
+        how = ("a walled channel (open_boundary.walls) has no periodic axis" if ob.walls else
+               "open boundaries take the flow along x with a periodic y axis (or set "
+               "open_boundary.walls = true for a walled channel)")
+        add("domain.periodic", f"{how}: set periodic = {str(list(periodic)).lower()}, got "
+            f"{list(d.periodic)}.")
+    if ob.walls and ("adami_walls" not in scene.effects or "morris_walls" in scene.effects):
+        add("effects", "the channel walls of open_boundary.walls are Adami walls: add "
+            "'adami_walls' (Morris walls are not supported there).")
+    if ob.parabolic and not (ob.walls and ob.velocity is not None):
+        add(f"{f}.parabolic", "a parabolic inflow needs the channel walls (walls = true) and "
+            "its mean speed as velocity (not a profile).")
     if (ob.velocity is None) == (ob.profile is None):
         add(f"{f}.velocity", "give exactly one of velocity (a uniform inflow speed, m/s) or "
             "profile ([[y, u], ...]).")
@@ -368,7 +379,8 @@ def _validate_groups(scene: Scene, add, dx_ok: bool, dom_ok: bool, dummy_walls: 
         known = [n for n, e in EFFECTS.items() if e.wall_model]
         add("effects", f"the scene has wall groups but no wall model: add one of {known}.")
     # a body's dummy particles are wall particles too (coupled scenes)
-    if wall_models and "wall" not in kinds and not dummy_walls:
+    channel = scene.open_boundary is not None and scene.open_boundary.walls
+    if wall_models and "wall" not in kinds and not dummy_walls and not channel:
         add("effects", f"lists {wall_models[0]!r} but no group has kind = 'wall'.")
     positions = []
     for i, g in enumerate(scene.groups):

@@ -7,6 +7,7 @@ from quanta_jax.validation.biaxial import validate_biaxial, validate_biaxial_fla
 from quanta_jax.validation.brazilian import validate_brazilian
 from quanta_jax.validation.cantilever import validate_cantilever
 from quanta_jax.validation.cavity import validate_cavity, validate_cavity_re1
+from quanta_jax.validation.channel_flow import validate_channel_flow
 from quanta_jax.validation.compression import validate_compression
 from quanta_jax.validation.coupling import validate_coupling
 from quanta_jax.validation.dam_break import validate_dam_break
@@ -54,4 +55,5 @@ VALIDATIONS = {
     "wide_cylinder": validate_wide_cylinder,
     "floating": validate_floating,
     "wavemaker": validate_wavemaker,
+    "channel_flow": validate_channel_flow,
 }

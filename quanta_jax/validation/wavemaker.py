@@ -28,8 +28,11 @@ from quanta_jax.scenes.model import Scene
 G, DEPTH = 9.81, 0.4
 STROKE_OVER_DEPTH = 0.05  # linear: H / L <= 0.03 at kh = 2
 GAUGE = 3.0  # gauge distance from the paddle [depths]
-GOAL = 0.10  # |H/S - theory| / theory
-TIERS = {"coarse": {"kh": (2.0,), "cells": 10}, "full": {"kh": (0.5, 1.0, 2.0), "cells": 20}}
+GOAL = 0.10  # |H/S - theory| / theory, at h / dx = 20
+# the coarse tier (h / dx = 10) loses more on the way to the gauge (kh = 1: -15 %, kh = 2:
+# -14 %): its own bound, so that the default suite sees a regression
+TIERS = {"coarse": {"kh": (2.0,), "cells": 10, "goal": 0.20},
+         "full": {"kh": (0.5, 1.0, 2.0), "cells": 20, "goal": GOAL}}
 
 
 def piston_height_over_stroke(kh: float) -> float:
@@ -149,12 +152,12 @@ def validate_wavemaker(tier="full", precision="float32", figure=True) -> bool:
         res = run(wavemaker_scene(kh, spec["cells"], precision), progress=None, log=None)
         row = wavemaker_result(res, kh) | {"wall_s": time.perf_counter() - t0}
         rows.append(row)
-        good = abs(row["error"]) <= GOAL and row["through_walls"] == 0
+        good = abs(row["error"]) <= spec["goal"] and row["through_walls"] == 0
         ok &= good
         print(f"piston wavemaker kh = {kh:g}: h / dx = {spec['cells']}, {row['particles']} "
               f"particles, {row['steps']} steps, {precision}, wall {row['wall_s']:.0f} s")
         print(f"  H / S = {row['height_over_stroke']:.4f} vs linear theory {row['theory']:.4f}"
-              f" ({row['error']:+.2%}, goal within {GOAL:.0%}); H / L = "
+              f" ({row['error']:+.2%}, goal within {spec['goal']:.0%}); H / L = "
               f"{row['steepness']:.4f}; fluid through the paddle or floor: "
               f"{row['through_walls']} -> {'PASS' if good else 'FAIL'}")
     if figure:

@@ -1,7 +1,8 @@
 """Inflow/outflow boundaries on a fixed-size particle set (Federico et al. 2012).
 
 Federico, Marrone, Colagrossi, Aristodemo & Antuono 2012, Eur. J. Mech. B/Fluids 34:35-46.
-The flow enters at x = x_in and leaves at x = x_out, along +x; the other axis is periodic.
+The flow enters at x = x_in and leaves at x = x_out, along +x; the other axis is periodic, or
+closed by walls running through both buffers (a walled channel).
 Each particle's zone follows from its x alone:
 
 * inflow buffer, x_in - L <= x < x_in (L >= one kernel support): the particles move at the
@@ -12,10 +13,11 @@ Each particle's zone follows from its x alone:
   pressure adjusts to the flow;
 * interior, x_in <= x <= x_out: ordinary fluid;
 * outflow buffer, x_out < x <= x_out + L: the particles keep the velocity they had on
-  entering (zero gradient; during a ramp they move at the ramped inflow u(y, t), which is
-  the section's mean speed for a uniform inflow, so the fluid that starts at rest in the
-  buffer does not block the outlet) and either take the imposed outflow density (pressure), which
-  anchors the pressure level, or keep their own (frozen; a supersonic outflow);
+  entering (zero gradient; between walls only its x component; during a ramp they move
+  at the ramped inflow u(y, t), which is the section's mean speed for a uniform inflow,
+  so the fluid that starts at rest in the buffer does not block the outlet) and either
+  take the imposed outflow density (pressure), which anchors the pressure level, or keep
+  their own (frozen; a supersonic outflow);
 * parked, x >= x_park: the pool of spare particles, one per slot of a lattice whose spacing
   exceeds the neighbour range, so a parked particle has no neighbours and costs only its
   share of the cell list.
@@ -50,10 +52,12 @@ class OpenBoundaryZones:
     ``park_rows`` slots per column and ``park_slots`` in all; inflow: ``profile_y`` and
     ``profile_u`` [m/s] tabulate u(y) (piecewise linear; one entry for a uniform stream);
     ``inflow_density`` [kg/m^3] is imposed, or None (continuity), ``energy`` [J/kg] (gases)
-    is imposed, on particles of ``material`` (index) with ``mass`` [kg/m];
+    is imposed, on particles of ``material`` (index) of lattice area ``cell_area`` [m^2]
+    (a spawned particle's mass is its density times it);
     ``outflow_density`` is imposed, or None (frozen); ``max_spawn`` bounds how many
     particles may cross x_in in one step (static array size); ``ramp`` [s] the start-up
-    time T of the inflow velocity (0: impulsive).
+    time T of the inflow velocity (0: impulsive); ``walls``: the channel has walls along
+    y = lo and hi (the outflow buffer then moves along x only).
     """
 
     x_in: float
@@ -70,9 +74,10 @@ class OpenBoundaryZones:
     outflow_density: Optional[float]
     energy: float
     material: int
-    mass: float
+    cell_area: float
     max_spawn: int
     ramp: float = 0.0
+    walls: bool = False
 
     @property
     def x_end(self) -> float:
@@ -151,6 +156,11 @@ def recycle(zones: OpenBoundaryZones, r_old, state, rebuild_due=True):
         outflow = (r[:, 0] > zones.x_out) & (r[:, 0] <= zones.x_end) & (state.t < zones.ramp)
         buffers = fluid & ((r[:, 0] < zones.x_in) | outflow)
         v = jnp.where(buffers[:, None], zones.inflow_velocity(r[:, 1], state.t), v)
+    if zones.walls:
+        # between walls the outflow buffer moves along x only: a frozen wall-normal
+        # velocity carried particles through a wall there (a channel at Re = 20)
+        out_buffer = fluid & (r[:, 0] > zones.x_out) & (r[:, 0] <= zones.x_end)
+        v = v.at[:, 1].set(jnp.where(out_buffer, 0.0, v[:, 1]))
     v = v.at[dst].set(zones.inflow_velocity(spawn_r[:, 1], state.t), mode="drop")
     reset = spawned | fits
     rho = state.rho.at[dst].set(state.rho[at] if zones.inflow_density is None
@@ -159,7 +169,10 @@ def recycle(zones: OpenBoundaryZones, r_old, state, rebuild_due=True):
         out_zone = fluid & ~reset & (r[:, 0] > zones.x_out) & (r[:, 0] <= zones.x_end)
         rho = jnp.where(out_zone, zones.outflow_density, rho)
     out = dict(r=r, v=v, rho=rho,
-               mass=jnp.where(spawned, zones.mass, state.mass),
+               # a spawned particle fills one lattice cell at its density: with the rest
+               # mass instead, the buffer's compressed particles entered the channel at a
+               # density their spacing did not have, and spread 1-3 % beyond the lattice
+               mass=jnp.where(spawned, rho * zones.cell_area, state.mass),
                material=jnp.where(spawned, zones.material, state.material),
                dv=jnp.where(reset[:, None], 0.0, state.dv),
                drho=jnp.where(reset, 0.0, state.drho),
