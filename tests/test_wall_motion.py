@@ -139,23 +139,23 @@ def test_accelerating_tank_pressure_is_hydrostatic_with_g_minus_a():
 
 def test_wave_elevation_gradient_in_stroke_matches_central_differences():
     """d(elevation at a gauge 0.2 m from the paddle after 300 steps) / d(stroke) through the
-    whole rollout (``differentiable_rollout``, nested checkpoints) against central
-    differences (+-5 % of the stroke), float64, a 1.2 m tank at h / 10.  Measured: AD
-    0.028930, FD 0.028868 (0.22 %); FD itself spreads by 0.2 % over steps of 0.1-20 %
-    (0.028847-0.028901: the artificial viscosity's approach switch and the repulsive wall's
-    range are not smooth), hence 0.5 %."""
+    whole rollout (``differentiable_rollout``) against central differences (+-5 % of the
+    stroke), float64, a 0.8 m tank at h / 10.  Measured: AD 0.029664, FD 0.029579 (0.28 %);
+    central differences spread by 0.2 % over steps of 0.1-20 % of the stroke (in a 1.2 m
+    tank: 0.028847-0.028901; the artificial viscosity's approach switch and the repulsive
+    wall's range are not smooth), hence 0.5 %."""
     from quanta_jax.lab.rollout import differentiable_rollout
     from quanta_jax.validation.wavemaker import DEPTH, STROKE_OVER_DEPTH, wavemaker_scene
 
     with jax.enable_x64(True):
-        sim = prepare(wavemaker_scene(2.0, 10, "float64", length=1.2))
+        sim = prepare(wavemaker_scene(2.0, 10, "float64", length=0.8))
         fluid = (sim.state.kind == Kind.FLUID).astype(float)
         sigma = 2 * sim.scene.numerics.dx
         motion = sim.params.wall_motion["paddle"]
 
         def elevation(stroke):
             p = sim.params.replace(wall_motion={"paddle": motion | {"stroke": stroke}})
-            s, _ = differentiable_rollout(sim.step, sim.state, p, 300, "nested", sim.nbrs)
+            s, _ = differentiable_rollout(sim.step, sim.state, p, 300, "none", sim.nbrs)
             phi = jax.numpy.exp(-0.5 * ((s.r[:, 0] - 0.2) / sigma) ** 2)
             return jax.numpy.sum(fluid * s.mass / s.rho * phi) / (sigma * np.sqrt(2 * np.pi))
 

@@ -187,23 +187,17 @@ def initial_state(scene: Scene, dtype, discs=None) -> ParticleState:
                          if mt.eos in GASES else 0.0))
     if scene.open_boundary is not None:
         zones = open_boundary_zones(scene)
-        pts, vel = boundary_particles(scene, zones)
-        n = len(pts)
-        r.append(pts)
-        v.append(vel)
-        kind.append(np.full(n, int(Kind.FLUID), np.int32))
-        mat.append(np.full(n, zones.material, np.int32))
-        rho.append(np.full(n, scene.materials[zones.material].density))
-        spacing.append(np.full(n, scene.numerics.dx))
-        e.append(np.full(n, zones.energy))
-        normal.append(np.zeros_like(pts))
-        depth.append(np.zeros(n))
+        # buffers and spare particles, then a walled channel's walls: lattice particles of
+        # the boundary's material at its rest density
+        parts = [(*boundary_particles(scene, zones), Kind.FLUID)]
         if scene.open_boundary.walls:
             pts = channel_walls(scene, zones)
+            parts.append((pts, np.zeros_like(pts), Kind.WALL))
+        for pts, vel, k in parts:
             n = len(pts)
             r.append(pts)
-            v.append(np.zeros_like(pts))
-            kind.append(np.full(n, int(Kind.WALL), np.int32))
+            v.append(vel)
+            kind.append(np.full(n, int(k), np.int32))
             mat.append(np.full(n, zones.material, np.int32))
             rho.append(np.full(n, scene.materials[zones.material].density))
             spacing.append(np.full(n, scene.numerics.dx))

@@ -15,6 +15,7 @@ row or get behind the inflow buffer in any frame.
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -59,7 +60,8 @@ def channel_result(result) -> dict:
     zones = sim.model.open_boundary
     upstream = sum(int(np.sum(f["r"][fluid, 0] < zones.x_in - zones.buffer - 1e-9))
                    for f in result.frames)
-    return {"profile_max_error": float(np.abs(err).max()),
+    return {"y": mid, "profile": np.mean(profiles, axis=0), "exact": exact,
+            "profile_max_error": float(np.abs(err).max()),
             "profile_mean_error": float(np.abs(err).mean()),
             "mean_speed_over_U": float(np.mean(profiles) / U),
             "pressure_gradient": grad, "pressure_gradient_exact": grad_exact,
@@ -86,8 +88,27 @@ def validate_channel_flow(tier="full", precision="float32") -> bool:
     print(f"  -dp/dx {res['pressure_gradient']:.1f} Pa/m vs 12 mu U / H^2 = "
           f"{res['pressure_gradient_exact']:.1f} ({res['pressure_error']:+.2%}, goal "
           f"{PRESSURE_GOAL:.0%})")
+    print("  figure:", _figure(res, f"out/channel_flow_{tier}_{precision}.png"))
     print(f"  fluid through a wall (past its first row) in any frame: {res['crossed_walls']}, "
           f"behind the inflow buffer: {res['behind_inflow']} (past the wall face, inside its "
           f"first half cell: {res['past_wall_face']} particle-frames) -> "
           f"{'PASS' if ok else 'FAIL'}")
     return ok
+
+
+def _figure(res, path) -> Path:
+    from quanta_jax.validation.figures import plt
+
+    fig, ax = plt.subplots(figsize=(5, 3.8))
+    ax.plot(res["exact"] / U, res["y"] / H, "k-", label="1.5 U (1 - (2y/H - 1)^2), bin means")
+    ax.plot(res["profile"] / U, res["y"] / H, "o", ms=4,
+            label=f"quanta_jax, H / dx = {H / res['dx']:g}")
+    ax.set(xlabel="u / U (x in [4, 6] H, last third of the run)", ylabel="y / H",
+           title=f"walled channel, Re = 20: max error {res['profile_max_error']:.1%} of 1.5 U")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
