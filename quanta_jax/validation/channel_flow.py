@@ -15,7 +15,6 @@ row or get behind the inflow buffer in any frame.
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -96,8 +95,8 @@ def validate_channel_flow(tier="full", precision="float32") -> bool:
     return ok
 
 
-def _figure(res, path) -> Path:
-    from quanta_jax.validation.figures import plt
+def _figure(res, path):
+    from quanta_jax.validation.figures import plt, save_figure
 
     fig, ax = plt.subplots(figsize=(5, 3.8))
     ax.plot(res["exact"] / U, res["y"] / H, "k-", label="1.5 U (1 - (2y/H - 1)^2), bin means")
@@ -106,9 +105,4 @@ def _figure(res, path) -> Path:
     ax.set(xlabel="u / U (x in [4, 6] H, last third of the run)", ylabel="y / H",
            title=f"walled channel, Re = 20: max error {res['profile_max_error']:.1%} of 1.5 U")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)

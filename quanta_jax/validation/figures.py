@@ -9,10 +9,18 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
-def error_vs_time(points, path, title: str, error_label: str = "error [%]"):
-    """Log-log error vs wall time.  ``points``: (label, wall seconds, error in %)."""
+def save_figure(fig, path, dpi=None) -> Path:
+    """Lay ``fig`` out, write it to ``path`` (its folder made if missing), close it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
+def error_vs_time(points, path, title: str, error_label: str = "error [%]"):
+    """Log-log error vs wall time.  ``points``: (label, wall seconds, error in %)."""
     fig, ax = plt.subplots(figsize=(5.5, 4), dpi=120)
     walls = [p[1] for p in points]
     errs = [abs(p[2]) for p in points]
@@ -23,17 +31,12 @@ def error_vs_time(points, path, title: str, error_label: str = "error [%]"):
     ax.set_ylabel(error_label)
     ax.set_title(title, fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def values_vs_time(panels: dict, path, title: str):
     """Where no converged value is known: each quantity against wall time (log x), one
     panel per quantity.  ``panels``: {y label: [(point label, wall seconds, value)]}."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.6), dpi=120,
                              squeeze=False)
     for ax, (ylabel, points) in zip(axes[0], panels.items()):
@@ -44,7 +47,4 @@ def values_vs_time(panels: dict, path, title: str):
         ax.set_ylabel(ylabel)
         ax.grid(True, which="both", alpha=0.3)
     fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

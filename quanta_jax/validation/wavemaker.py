@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -165,8 +164,8 @@ def validate_wavemaker(tier="full", precision="float32", figure=True) -> bool:
     return ok
 
 
-def _figure(rows, tier, path) -> Path:
-    from quanta_jax.validation.figures import plt
+def _figure(rows, tier, path):
+    from quanta_jax.validation.figures import plt, save_figure
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 3.8))
     for r in rows:
@@ -182,9 +181,4 @@ def _figure(rows, tier, path) -> Path:
             label=f"quanta_jax ({tier} tier)")
     bx.set(xlabel="kh", ylabel="H / S", title="piston wavemaker")
     bx.legend()
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
