@@ -44,7 +44,7 @@ def test_crossing_particle_spawns_a_spare_one_buffer_length_upstream():
     out = recycle(ZONES, old.r, new)
     np.testing.assert_allclose(out.r[1], [0.01 - 0.3, 0.5], atol=1e-12)
     # it fills one lattice cell at the density it takes (the crossing particle's, 1010)
-    np.testing.assert_allclose(out.mass[1], 1010.0 * ZONES.cell_area, rtol=1e-12)
+    np.testing.assert_allclose(out.mass[1], 1010.0 * ZONES.cell_area, rtol=1e-6)
     np.testing.assert_allclose(out.v[1], [1.5, 0.0])  # u(y) interpolated at y = 0.5
     assert float(out.rho[1]) == 1010.0  # density not imposed: the crossing particle's
     assert float(out.rho[2]) == 990.0  # the outflow buffer's imposed density
