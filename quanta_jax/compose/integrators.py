@@ -36,7 +36,7 @@ import jax.numpy as jnp
 
 from quanta_jax.core.state import Kind
 from quanta_jax.physics.sph.open_boundaries import recycle
-from quanta_jax.physics.sph.wall_motion import move_walls
+from quanta_jax.physics.sph.wall_motion import move_walls, set_wall_velocities
 
 
 def kick_drift_kick(rates_fn, domain, neighbours, dt: float, open_boundary=None,
@@ -59,7 +59,7 @@ def kick_drift_kick(rates_fn, domain, neighbours, dt: float, open_boundary=None,
     def init(state, nbrs, params):
         dtc = jnp.asarray(dt, state.r.dtype)
         if wall_motion:
-            state = move_walls(wall_motion, state, params.wall_motion)
+            state = move_walls(wall_motion, state, params.wall_motion, 0.0)
         return store(state, rates_fn(state, nbrs, params, 0.5 * dtc))
 
     def step(state, nbrs, params):
@@ -91,8 +91,8 @@ def kick_drift_kick(rates_fn, domain, neighbours, dt: float, open_boundary=None,
         # v_half + dt a^{n+1} = v^{n+1} + dt/2 a^{n+1}
         rates = rates_fn(state, nbrs, params, dtc)
         state = store(state, rates).replace(v=v_half + 0.5 * dtc * rates["dv"])
-        if wall_motion:
-            state = move_walls(wall_motion, state, params.wall_motion)
+        if wall_motion:  # positions and accelerations are at t^{n+1} already
+            state = set_wall_velocities(wall_motion, state, params.wall_motion)
         return state, nbrs
 
     return init, step

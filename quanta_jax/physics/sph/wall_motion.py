@@ -47,28 +47,39 @@ def rigid_positions(motion: RigidMotion, t, parameters):
     return c + jnp.stack([x, y]) + turned
 
 
+def wall_velocity(motion: RigidMotion, t, parameters):
+    """v(t) = dr/dt of the group's particles (forward mode)."""
+    return jax.jvp(lambda s: rigid_positions(motion, s, parameters), (t,),
+                   (jnp.ones_like(t),))[1]
+
+
 def wall_kinematics(motion: RigidMotion, t, parameters):
     """``(r, v, a)`` of the group's particles at time ``t``: positions and their first and
     second time derivatives (nested forward mode)."""
-    def position(s):
-        return rigid_positions(motion, s, parameters)
-
     def velocity(s):
-        return jax.jvp(position, (s,), (jnp.ones_like(s),))
+        return jax.jvp(lambda u: rigid_positions(motion, u, parameters), (s,),
+                       (jnp.ones_like(s),))
 
     (r, v), (_, a) = jax.jvp(velocity, (t,), (jnp.ones_like(t),))
     return r, v, a
 
 
-def move_walls(motions: tuple, state, parameters: dict, velocity_lag=None):
+def move_walls(motions: tuple, state, parameters: dict, velocity_lag):
     """``state`` with every moving group's positions and wall accelerations set to their
-    values at ``state.t`` and velocities to theirs at ``state.t - velocity_lag`` (None: at
-    ``state.t``; the integrator passes its half step) (``parameters``:
-    ``Params.wall_motion``)."""
+    values at ``state.t`` and velocities to theirs at ``state.t - velocity_lag`` (the
+    integrator's half step) (``parameters``: ``Params.wall_motion``)."""
     r, v, acc = state.r, state.v, state.wall_acceleration
     for m in motions:
-        rm, vm, am = wall_kinematics(m, state.t, parameters[m.name])
-        if velocity_lag is not None:
-            vm = wall_kinematics(m, state.t - velocity_lag, parameters[m.name])[1]
+        rm, _, am = wall_kinematics(m, state.t, parameters[m.name])
+        vm = wall_velocity(m, state.t - velocity_lag, parameters[m.name])
         r, v, acc = r.at[m.index].set(rm), v.at[m.index].set(vm), acc.at[m.index].set(am)
     return state.replace(r=r, v=v, wall_acceleration=acc)
+
+
+def set_wall_velocities(motions: tuple, state, parameters: dict):
+    """``state`` with every moving group's velocities at ``state.t`` (positions and
+    accelerations, already there, are left as they are)."""
+    v = state.v
+    for m in motions:
+        v = v.at[m.index].set(wall_velocity(m, state.t, parameters[m.name]))
+    return state.replace(v=v)
